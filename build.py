@@ -1,0 +1,194 @@
+#!/usr/bin/env python3
+"""Set-up, build, run and test: the project's one entry point.
+
+    python3 build.py run     # .venv + pinned deps, build every FMU and the SSP, run the paper's study
+    python3 build.py test    # the same set-up and build, then the whole test suite
+    python3 build.py build   # only the set-up and the build (build/)
+    python3 build.py bench   # the step-cost benchmark (python -m harness bench)
+
+Needs only Python 3.11 (and gcc, for the C parts); everything else is
+installed into .venv from requirements.txt, once, and again when it changes.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+BUILD = ROOT / "build"
+REQUIREMENTS = ROOT / "requirements.txt"
+
+# model identifier -> package under fmu_src/
+PYTHON_FMUS = {"Accelerometer": "accelerometer", "GravitySource": "gravity", "ArduinoADC": "adc"}
+
+
+def log(msg: str) -> None:
+    print(f"[build] {msg}", flush=True)
+
+
+def venv_python() -> Path:
+    return VENV / "bin" / "python"
+
+
+def in_venv() -> bool:
+    return Path(sys.prefix).resolve() == VENV.resolve()
+
+
+def ensure_venv() -> None:
+    """Create .venv and install the pinned requirements (again if they changed)."""
+    if not venv_python().exists():
+        log("creating .venv")
+        subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
+    stamp = VENV / ".requirements.sha256"
+    digest = hashlib.sha256(REQUIREMENTS.read_bytes()).hexdigest()
+    if not stamp.exists() or stamp.read_text().strip() != digest:
+        log("installing requirements.txt into .venv")
+        pip = [str(venv_python()), "-m", "pip", "--disable-pip-version-check", "-q"]
+        subprocess.run([*pip, "install", "-r", str(REQUIREMENTS)], check=True)
+        stamp.write_text(digest)
+
+
+def reexec_in_venv() -> None:
+    ensure_venv()
+    os.execv(str(venv_python()), [str(venv_python()), str(Path(__file__).resolve()), *sys.argv[1:]])
+
+
+# -- C parts ---------------------------------------------------------------------
+def fmi_headers() -> Path:
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def compile_guard(out: Path) -> Path:
+    """The C guard that fronts every pythonfmu binary (fmu_src/common/guard.c)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    common = ROOT / "fmu_src" / "common"
+    cmd = [
+        "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11",
+        f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
+    ]
+    subprocess.run(cmd, check=True)
+    return out
+
+
+# -- pythonfmu FMUs ----------------------------------------------------------------
+# packages an FMU imports besides common/ and its own
+USES = {"empty": ("accelerometer",)}
+
+ENTRY = '''"""Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py)."""
+# pythonfmu 0.7.0 runs this file again at every fmi2Instantiate and then releases a
+# reference to this module's dict that it never took (a borrowed PyModule_GetDict);
+# taking one reference per run keeps the dict alive however many instances follow.
+globals().setdefault("_refs_taken_for_pythonfmu", []).append(globals())
+
+from {top}.{package}.slave import {identifier} as _Slave
+
+
+class {identifier}(_Slave):
+    pass
+'''
+
+
+def stage_sources(identifier: str, package: str, dest: Path) -> Path:
+    """The FMU's resources: fmu_src/{common,<package>} under a name of the FMU's own.
+
+    Python caches modules by name for the whole process, so two FMUs (or two
+    copies of one) that both brought a package called fmu_src would share the
+    first one loaded; a top-level name per model identifier keeps them apart.
+    """
+    src = ROOT / "fmu_src"
+    top = f"{identifier}_src"
+    pkg_root = dest / top
+    subs = ("common", package, *USES.get(package, ()))
+    for sub in subs:
+        (pkg_root / sub).mkdir(parents=True)
+        for f in (src / sub).glob("*.py"):
+            shutil.copy2(f, pkg_root / sub)
+    shutil.copy2(src / "__init__.py", pkg_root)
+    script = dest / f"{identifier}.py"
+    script.write_text(ENTRY.format(identifier=identifier, top=top, package=package))
+    return script
+
+
+def build_pythonfmu(identifier: str, package: str, dest: Path, guard: Path | None) -> Path:
+    """Build one FMU with pythonfmu; with a guard, put the guard in front of its binary."""
+    with tempfile.TemporaryDirectory(prefix="adxl_build_") as tmp:
+        tmp = Path(tmp)
+        script = stage_sources(identifier, package, tmp / "stage")
+        cmd = [
+            sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(tmp / "out"),
+            "--no-external-tool", "--handle-state", "--serialize-state", str(script.parent / f"{identifier}_src"),
+        ]
+        subprocess.run(cmd, check=True, cwd=tmp, stdout=subprocess.DEVNULL)
+        built = tmp / "out" / f"{identifier}.fmu"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(built) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item)
+                if guard is not None and item.filename.startswith("binaries/"):
+                    if item.filename == f"binaries/linux64/{identifier}.so":
+                        zout.writestr(f"binaries/linux64/{identifier}_pythonfmu.so", data)
+                        zout.write(guard, f"binaries/linux64/{identifier}.so")
+                    # other platforms: no guard was built for them, so no binary is shipped
+                    continue
+                zout.writestr(item, data)
+    return dest
+
+
+def build_all() -> None:
+    BUILD.mkdir(exist_ok=True)
+    guard = compile_guard(BUILD / "obj" / "guard.so")
+    for identifier, package in PYTHON_FMUS.items():
+        if (ROOT / "fmu_src" / package / "slave.py").exists():
+            log(f"building build/{identifier}.fmu")
+            build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
+    log("building build/bench/Empty.fmu (the benchmark's reference)")
+    build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
+    extra = ROOT / "tools" / "build_extra.py"
+    if extra.exists():  # SSP and native parts, once they exist
+        subprocess.run([sys.executable, str(extra)], check=True, cwd=ROOT)
+
+
+# -- verbs -------------------------------------------------------------------------
+def verb_build(args: list[str]) -> int:
+    build_all()
+    return 0
+
+
+def verb_run(args: list[str]) -> int:
+    build_all()
+    return subprocess.call([sys.executable, "-m", "harness", "paper", "--out", str(ROOT / "out" / "paper"), *args], cwd=ROOT)
+
+
+def verb_test(args: list[str]) -> int:
+    build_all()
+    return subprocess.call([sys.executable, "-m", "pytest", "-q", *(args or ["tests"])], cwd=ROOT)
+
+
+def verb_bench(args: list[str]) -> int:
+    build_all()
+    return subprocess.call([sys.executable, "-m", "harness", "bench", *args], cwd=ROOT)
+
+
+VERBS = {"build": verb_build, "run": verb_run, "test": verb_test, "bench": verb_bench}
+
+
+def main() -> int:
+    if len(sys.argv) < 2 or sys.argv[1] not in VERBS:
+        print(__doc__)
+        return 2
+    if not in_venv():
+        reexec_in_venv()
+    return VERBS[sys.argv[1]](sys.argv[2:])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

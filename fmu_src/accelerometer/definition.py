@@ -1,0 +1,73 @@
+"""The Accelerometer's interface: MODEL.md's table as data.
+
+Defaults are the ADXL335 typical values at Vs = 3 V, 25 degC, C = 0.1 uF
+(datasheet Rev. B, Table 1; bandwidth f = 1/(2 pi 32 kOhm C)).  The preset
+files in ssp/parameters/ repeat them for the SSP; a test checks they agree.
+"""
+from ..common.variables import ModelDef, Var
+
+AXES = ("x", "y", "z")
+PAIRS = tuple((i, j) for i in AXES for j in AXES if i != j)
+
+_NOISE = {"x": 150e-6, "y": 150e-6, "z": 300e-6}
+_SELF_TEST = {"x": -0.325 / 0.3, "y": 0.325 / 0.3, "z": 0.550 / 0.3}  # datasheet mV at 3 V / 300 mV/g
+
+
+def _variables() -> tuple[Var, ...]:
+    v: list[Var] = []
+    for a in AXES:
+        v.append(Var(f"a{a}_in", "input", f"Specific force along the sensor's {a} axis (what an ideal accelerometer reads)", unit="m/s2", start=0.0))
+    v.append(Var("temperature", "input", "Die temperature", unit="degC", start=25.0, min=-273.15, min_exclusive=True))
+    v.append(Var("supply_voltage", "input", "Supply voltage Vs (outputs are ratiometric to it)", unit="V", start=3.0, min=0.0, min_exclusive=True))
+    v.append(Var("self_test", "input", "Self-test pin driven high", type="Boolean", start=False))
+    for a in AXES:
+        v.append(Var(f"a{a}_out", "output", f"{a} reading in g: the output voltage converted with the nominal sensitivity and zero-g level at the present supply", unit="g"))
+    for a in AXES:
+        v.append(Var(f"v{a}_out", "output", f"{a} output voltage", unit="V"))
+    for a in AXES:
+        v.append(Var(f"sensitivity_{a}", "parameter", f"Actual sensitivity of the {a} axis at supply_reference", unit="V/g", start=0.3, min=0.0, min_exclusive=True))
+    v.append(Var("sensitivity_nominal", "parameter", "Nominal sensitivity at supply_reference, used to convert volts to g", unit="V/g", start=0.3, min=0.0, min_exclusive=True))
+    v.append(Var("supply_reference", "parameter", "Supply at which sensitivities, noise and self-test are given", unit="V", start=3.0, min=0.0, min_exclusive=True))
+    for a in AXES:
+        v.append(Var(f"bias_{a}", "parameter", f"Input-referred zero-g offset of the {a} axis (0 g voltage = Vs/2 + S*bias)", unit="g", start=0.0, min=-100.0, max=100.0))
+    for i, j in PAIRS:
+        v.append(Var(f"misalignment_{i}{j}", "parameter", f"Misalignment of the {i} axis towards {j} (small angle)", unit="rad", start=0.0, min=-0.5, max=0.5))
+    for i, j in PAIRS:
+        v.append(Var(f"cross_axis_{i}{j}", "parameter", f"Cross-axis sensitivity of the {i} axis to {j} (fraction)", unit="1", start=0.0, min=-1.0, max=1.0))
+    for a in AXES:
+        v.append(Var(f"nonlinearity_{a}", "parameter", f"Nonlinearity of the {a} axis: fraction of full scale added at full scale (w += k w^2 / full_scale)", unit="1", start=0.0, min=-0.5, max=0.5))
+    v.append(Var("full_scale", "parameter", "Full-scale range (nonlinearity reference)", unit="g", start=3.6, min=0.0, min_exclusive=True))
+    for a in AXES:
+        v.append(Var(f"noise_density_{a}", "parameter", f"Noise density of the {a} axis at supply_reference", unit="g/sqrt(Hz)", start=_NOISE[a], min=0.0, min_exclusive=True))
+    for a in AXES:
+        v.append(Var(f"bandwidth_{a}", "parameter", f"-3 dB bandwidth of the {a} output filter (single pole)", unit="Hz", start=50.0, min=0.0, min_exclusive=True, max=1e6))
+    for a in AXES:
+        v.append(Var(f"tc_sensitivity_{a}", "parameter", f"Sensitivity temperature coefficient of the {a} axis", unit="1/K", start=0.0, min=-0.1, max=0.1))
+    for a in AXES:
+        v.append(Var(f"tc_bias_{a}", "parameter", f"Zero-g offset temperature coefficient of the {a} axis", unit="g/K", start=0.0, min=-1.0, max=1.0))
+    for a in AXES:
+        v.append(Var(f"self_test_{a}", "parameter", f"Self-test output change of the {a} axis at supply_reference (scales with (Vs/Vs_ref)^2)", unit="g", start=_SELF_TEST[a], min=-100.0, max=100.0))
+    v.append(Var("swing_low", "parameter", "Lowest output voltage (output swing)", unit="V", start=0.1, min=0.0))
+    v.append(Var("swing_high_margin", "parameter", "Output swing top below Vs", unit="V", start=0.2, min=0.0))
+    v.append(Var("channels", "parameter", "Sensing axes present (1: x only, 2: x and y, 3: all); absent axes output 0", type="Integer", start=3, min=1, max=3, tunable=False))
+    v.append(Var("noise_enabled", "parameter", "Noise on", type="Boolean", start=True))
+    v.append(Var("seed", "parameter", "Seed of the noise generator (xoshiro256** via splitmix64)", type="Integer", start=1, min=0, max=2147483647, tunable=False))
+    return tuple(v)
+
+
+ACCELEROMETER = ModelDef(
+    name="Accelerometer",
+    description=(
+        "MEMS accelerometer (ADXL335 by default; ADXL1001/1002 by parameters): "
+        "three-axis model of Gurynenko (2023) eq. 3 with misalignment and cross-axis "
+        "coupling, nonlinearity, offset, temperature coefficients, self-test, ratiometric "
+        "supply, single-pole output filter, Ornstein-Uhlenbeck noise and output clipping."
+    ),
+    variables=_variables(),
+    stop_time=300.0,
+    step_size=0.01,
+    output_dependencies={
+        **{f"a{a}_out": ("temperature", "supply_voltage") for a in AXES},
+        **{f"v{a}_out": ("temperature", "supply_voltage") for a in AXES},
+    },
+)

@@ -1,0 +1,43 @@
+/* The FMI 2.0 co-simulation state machine (FMI 2.0.4, section 4.2.4) as masks:
+ * which state each call is allowed in.  Shared by every C front of this project
+ * (the guard in front of pythonfmu, the native FMUs' FMI layer) so that both
+ * refuse the same calls. */
+#ifndef ADXL_FMI2_STATES_H
+#define ADXL_FMI2_STATES_H
+
+enum {
+    ST_INSTANTIATED = 1 << 0,
+    ST_INIT = 1 << 1,
+    ST_STEP = 1 << 2, /* stepComplete */
+    ST_TERMINATED = 1 << 3,
+    ST_ERROR = 1 << 4,
+    ST_FATAL = 1 << 5
+};
+
+#define ST_ANY_BUT_FATAL (ST_INSTANTIATED | ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
+
+#define MASK_fmi2SetDebugLogging ST_ANY_BUT_FATAL
+#define MASK_fmi2SetupExperiment ST_INSTANTIATED
+#define MASK_fmi2EnterInitializationMode ST_INSTANTIATED
+#define MASK_fmi2ExitInitializationMode ST_INIT
+#define MASK_fmi2Terminate (ST_STEP | ST_ERROR)
+#define MASK_fmi2Reset ST_ANY_BUT_FATAL
+#define MASK_fmi2Get (ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
+#define MASK_fmi2Set (ST_INSTANTIATED | ST_INIT | ST_STEP)
+#define MASK_fmi2FMUstate ST_ANY_BUT_FATAL
+#define MASK_fmi2DoStep ST_STEP
+#define MASK_fmi2Status (ST_STEP | ST_TERMINATED | ST_ERROR)
+
+static inline const char *adxl_state_name(int s)
+{
+    switch (s) {
+    case ST_INSTANTIATED: return "instantiated";
+    case ST_INIT: return "initialization mode";
+    case ST_STEP: return "step mode";
+    case ST_TERMINATED: return "terminated";
+    case ST_ERROR: return "error (after an fmi2Error: reset, restore a state or free the instance)";
+    default: return "fatal";
+    }
+}
+
+#endif

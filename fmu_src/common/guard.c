@@ -1,0 +1,500 @@
+/* guard.c: a strict FMI 2.0 front for the pythonfmu binary.
+ *
+ * Why: pythonfmu 0.7.0 can only report a problem by an exception, which it
+ * turns into fmi2Fatal and then frees the Python object, so the host's next
+ * call dereferences a dead instance and crashes.  Our Python slaves therefore
+ * never raise; they log the reason with status fmi2Error.  This library is
+ * what the host loads: it forwards every call to the pythonfmu library beside
+ * it (<identifier>_pythonfmu.so), watches the log for errors, returns fmi2Error
+ * for the call that produced one, and enforces the FMI 2.0 state machine
+ * (fmi2_states.h) so that no call reaches Python in a state it cannot handle.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "fmi2_states.h"
+
+/* ---- the inner (pythonfmu) library, loaded once per process ------------- */
+#define INNER_FUNCTIONS(X) \
+    X(fmi2Instantiate) X(fmi2FreeInstance) X(fmi2SetDebugLogging) X(fmi2SetupExperiment) \
+    X(fmi2EnterInitializationMode) X(fmi2ExitInitializationMode) X(fmi2Terminate) X(fmi2Reset) \
+    X(fmi2GetReal) X(fmi2GetInteger) X(fmi2GetBoolean) X(fmi2GetString) \
+    X(fmi2SetReal) X(fmi2SetInteger) X(fmi2SetBoolean) X(fmi2SetString) \
+    X(fmi2GetFMUstate) X(fmi2SetFMUstate) X(fmi2FreeFMUstate) X(fmi2SerializedFMUstateSize) \
+    X(fmi2SerializeFMUstate) X(fmi2DeSerializeFMUstate) X(fmi2DoStep) \
+    X(fmi2GetRealStatus)
+
+static struct {
+#define FIELD(name) name##TYPE *name;
+    INNER_FUNCTIONS(FIELD)
+#undef FIELD
+    void *handle;
+    char error[1024];
+} inner;
+
+static pthread_once_t inner_once = PTHREAD_ONCE_INIT;
+
+static void load_inner(void)
+{
+    Dl_info info;
+    char path[4096];
+    if (!dladdr((void *)&load_inner, &info) || !info.dli_fname) {
+        snprintf(inner.error, sizeof inner.error, "guard: cannot find its own file name");
+        return;
+    }
+    snprintf(path, sizeof path, "%s", info.dli_fname);
+    char *dot = strrchr(path, '.');
+    if (!dot || strlen(path) + 16 >= sizeof path) {
+        snprintf(inner.error, sizeof inner.error, "guard: odd file name %s", path);
+        return;
+    }
+    strcpy(dot, "_pythonfmu.so");
+    inner.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!inner.handle) {
+        snprintf(inner.error, sizeof inner.error, "guard: cannot load %s: %s", path, dlerror());
+        return;
+    }
+#define LOAD(name)                                                                       \
+    inner.name = (name##TYPE *)dlsym(inner.handle, #name);                               \
+    if (!inner.name) {                                                                   \
+        snprintf(inner.error, sizeof inner.error, "guard: %s lacks %s", path, #name);    \
+        inner.handle = NULL;                                                             \
+        return;                                                                          \
+    }
+    INNER_FUNCTIONS(LOAD)
+#undef LOAD
+}
+
+/* When the host unloads us, unload pythonfmu too: its own destructor then
+ * stops its interpreter thread, as it does when it is loaded directly. */
+__attribute__((destructor)) static void unload_inner(void)
+{
+    if (inner.handle)
+        dlclose(inner.handle);
+    inner.handle = NULL;
+}
+
+/* ---- one instance --------------------------------------------------------- */
+typedef struct {
+    fmi2CallbackFunctions host;     /* the host's callbacks */
+    fmi2CallbackFunctions callbacks; /* ours, handed to pythonfmu */
+    fmi2Component inner;
+    fmi2Boolean logging_on;
+    int state;
+    int flagged; /* pythonfmu logged an error during the current call */
+    char name[256];
+} Guard;
+
+typedef struct {
+    fmi2FMUstate inner;
+    int state;
+} SavedState;
+
+static void host_log(Guard *g, fmi2Status status, const char *category, const char *fmt, ...)
+{
+    char msg[2048];
+    va_list ap;
+    if (!g->host.logger)
+        return;
+    if (!g->logging_on && status < fmi2Error)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    g->host.logger(g->host.componentEnvironment, g->name, status, category, "%s", msg);
+}
+
+/* pythonfmu's logger: note errors, pass the message on (errors always). */
+static void inner_log(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                      fmi2String message, ...)
+{
+    Guard *g = (Guard *)env;
+    (void)name;
+    if (status >= fmi2Error)
+        g->flagged = 1;
+    host_log(g, status, category ? category : "logAll", "%s", message ? message : "");
+}
+
+#define GUARD(fn, mask)                                                                                   \
+    Guard *g = (Guard *)c;                                                                                \
+    if (!g)                                                                                               \
+        return fmi2Error;                                                                                 \
+    if (g->state == ST_FATAL)                                                                             \
+        return fmi2Fatal;                                                                                 \
+    if (!(g->state & (mask))) {                                                                           \
+        host_log(g, fmi2Error, "logStatusError", "%s is not allowed in state %s", #fn,                    \
+                 adxl_state_name(g->state));                                                              \
+        return fmi2Error;                                                                                 \
+    }                                                                                                     \
+    g->flagged = 0
+
+/* The status of a forwarded call: an error logged inside it makes it fmi2Error,
+ * and any error puts the instance in the error state the FMI standard defines. */
+static fmi2Status settle(Guard *g, fmi2Status s)
+{
+    if (g->flagged && s < fmi2Error)
+        s = fmi2Error;
+    g->flagged = 0;
+    if (s == fmi2Fatal)
+        g->state = ST_FATAL;
+    else if (s == fmi2Error)
+        g->state = ST_ERROR;
+    return s;
+}
+
+#define CHECK_ARRAY(fn, ptr, n)                                                           \
+    if ((n) > 0 && !(ptr)) {                                                              \
+        host_log(g, fmi2Error, "logStatusError", "%s: a NULL array for %zu values", #fn, \
+                 (size_t)(n));                                                            \
+        g->state = ST_ERROR;                                                              \
+        return fmi2Error;                                                                 \
+    }
+
+/* ---- the FMI 2.0 API ------------------------------------------------------ */
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    Guard *g;
+    pthread_once(&inner_once, load_inner);
+    if (!functions || !functions->logger)
+        return NULL;
+    if (!inner.handle) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",
+                          inner.error);
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s",
+                          "this FMU supports co-simulation only (fmuType must be fmi2CoSimulation)");
+        return NULL;
+    }
+    g = (Guard *)calloc(1, sizeof *g);
+    if (!g)
+        return NULL;
+    g->host = *functions;
+    g->logging_on = loggingOn;
+    snprintf(g->name, sizeof g->name, "%s", instanceName ? instanceName : "");
+    g->callbacks.logger = inner_log;
+    g->callbacks.allocateMemory = calloc;
+    g->callbacks.freeMemory = free;
+    g->callbacks.componentEnvironment = g;
+    /* pythonfmu only forwards its log with logging on; we filter for the host */
+    g->inner = inner.fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &g->callbacks, visible,
+                                     fmi2True);
+    if (!g->inner) {
+        free(g);
+        return NULL;
+    }
+    g->state = ST_INSTANTIATED;
+    return g;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    Guard *g = (Guard *)c;
+    if (!g)
+        return;
+    if (g->state != ST_FATAL) /* after a fatal error pythonfmu's object is gone: leak, do not crash */
+        inner.fmi2FreeInstance(g->inner);
+    free(g);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    GUARD(fmi2SetDebugLogging, MASK_fmi2SetDebugLogging);
+    (void)nCategories;
+    (void)categories;
+    g->logging_on = loggingOn;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    GUARD(fmi2SetupExperiment, MASK_fmi2SetupExperiment);
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
+        host_log(g, fmi2Error, "logStatusError",
+                 "fmi2SetupExperiment: startTime = %g, stopTime = %g: need a finite start and stop >= start",
+                 startTime, stopTime);
+        g->state = ST_ERROR;
+        return fmi2Error;
+    }
+    return settle(g, inner.fmi2SetupExperiment(g->inner, toleranceDefined, tolerance, startTime, stopTimeDefined,
+                                               stopTime));
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    GUARD(fmi2EnterInitializationMode, MASK_fmi2EnterInitializationMode);
+    fmi2Status s = settle(g, inner.fmi2EnterInitializationMode(g->inner));
+    if (s <= fmi2Warning)
+        g->state = ST_INIT;
+    return s;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    GUARD(fmi2ExitInitializationMode, MASK_fmi2ExitInitializationMode);
+    fmi2Status s = settle(g, inner.fmi2ExitInitializationMode(g->inner));
+    if (s <= fmi2Warning)
+        g->state = ST_STEP;
+    return s;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    GUARD(fmi2Terminate, MASK_fmi2Terminate);
+    fmi2Status s = settle(g, inner.fmi2Terminate(g->inner));
+    if (s <= fmi2Warning)
+        g->state = ST_TERMINATED;
+    return s;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    GUARD(fmi2Reset, MASK_fmi2Reset);
+    fmi2Status s = settle(g, inner.fmi2Reset(g->inner));
+    if (s <= fmi2Warning)
+        g->state = ST_INSTANTIATED;
+    return s;
+}
+
+#define GETTER(fn, T)                                                                         \
+    fmi2Status fn(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, T value[])    \
+    {                                                                                         \
+        GUARD(fn, MASK_fmi2Get);                                                              \
+        CHECK_ARRAY(fn, vr, nvr);                                                             \
+        CHECK_ARRAY(fn, value, nvr);                                                          \
+        if (g->state == ST_ERROR) { /* reading is allowed, but leave the error state alone */ \
+            fmi2Status s = inner.fn(g->inner, vr, nvr, value);                                \
+            g->flagged = 0;                                                                   \
+            return s == fmi2Fatal ? fmi2Error : s;                                            \
+        }                                                                                     \
+        return settle(g, inner.fn(g->inner, vr, nvr, value));                                 \
+    }
+GETTER(fmi2GetReal, fmi2Real)
+GETTER(fmi2GetInteger, fmi2Integer)
+GETTER(fmi2GetBoolean, fmi2Boolean)
+GETTER(fmi2GetString, fmi2String)
+
+#define SETTER(fn, T)                                                                            \
+    fmi2Status fn(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const T value[]) \
+    {                                                                                            \
+        GUARD(fn, MASK_fmi2Set);                                                                 \
+        CHECK_ARRAY(fn, vr, nvr);                                                                \
+        CHECK_ARRAY(fn, value, nvr);                                                             \
+        return settle(g, inner.fn(g->inner, vr, nvr, value));                                    \
+    }
+SETTER(fmi2SetReal, fmi2Real)
+SETTER(fmi2SetInteger, fmi2Integer)
+SETTER(fmi2SetBoolean, fmi2Boolean)
+SETTER(fmi2SetString, fmi2String)
+
+/* A saved state carries the guard's state beside pythonfmu's, so that a state
+ * saved in step mode brings the instance back to step mode (also out of error). */
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    GUARD(fmi2GetFMUstate, MASK_fmi2FMUstate);
+    CHECK_ARRAY(fmi2GetFMUstate, FMUstate, 1);
+    SavedState *saved = (SavedState *)*FMUstate;
+    if (!saved) {
+        saved = (SavedState *)calloc(1, sizeof *saved);
+        if (!saved)
+            return fmi2Error;
+    } else if (saved->inner) {
+        inner.fmi2FreeFMUstate(g->inner, &saved->inner);
+        saved->inner = NULL;
+    }
+    fmi2Status s = inner.fmi2GetFMUstate(g->inner, &saved->inner);
+    saved->state = g->state;
+    *FMUstate = saved;
+    return settle(g, s);
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+{
+    GUARD(fmi2SetFMUstate, MASK_fmi2FMUstate);
+    SavedState *saved = (SavedState *)FMUstate;
+    if (!saved || !saved->inner) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2SetFMUstate: no state given");
+        return fmi2Error;
+    }
+    if (saved->state == ST_ERROR || saved->state == ST_FATAL) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2SetFMUstate: that state was saved in an error state");
+        return fmi2Error;
+    }
+    fmi2Status s = settle(g, inner.fmi2SetFMUstate(g->inner, saved->inner));
+    if (s <= fmi2Warning)
+        g->state = saved->state;
+    return s;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    GUARD(fmi2FreeFMUstate, MASK_fmi2FMUstate);
+    if (!FMUstate || !*FMUstate)
+        return fmi2OK;
+    SavedState *saved = (SavedState *)*FMUstate;
+    fmi2Status s = fmi2OK;
+    if (saved->inner)
+        s = inner.fmi2FreeFMUstate(g->inner, &saved->inner);
+    free(saved);
+    *FMUstate = NULL;
+    return s;
+}
+
+/* Serialized form: one byte of guard state, then pythonfmu's bytes. */
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+{
+    GUARD(fmi2SerializedFMUstateSize, MASK_fmi2FMUstate);
+    SavedState *saved = (SavedState *)FMUstate;
+    size_t n = 0;
+    if (!saved || !saved->inner || !size) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2SerializedFMUstateSize: no state given");
+        return fmi2Error;
+    }
+    fmi2Status s = settle(g, inner.fmi2SerializedFMUstateSize(g->inner, saved->inner, &n));
+    *size = n + 1;
+    return s;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
+{
+    GUARD(fmi2SerializeFMUstate, MASK_fmi2FMUstate);
+    SavedState *saved = (SavedState *)FMUstate;
+    if (!saved || !saved->inner || !serializedState || size < 1) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2SerializeFMUstate: no state or buffer given");
+        return fmi2Error;
+    }
+    serializedState[0] = (fmi2Byte)saved->state;
+    return settle(g, inner.fmi2SerializeFMUstate(g->inner, saved->inner, serializedState + 1, size - 1));
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate)
+{
+    GUARD(fmi2DeSerializeFMUstate, MASK_fmi2FMUstate);
+    int st;
+    if (!serializedState || size < 2 || !FMUstate) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate: %zu bytes is not a state", size);
+        return fmi2Error;
+    }
+    st = (unsigned char)serializedState[0];
+    if (st != ST_INSTANTIATED && st != ST_INIT && st != ST_STEP && st != ST_TERMINATED) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate: not a state of this FMU (tag %d)", st);
+        return fmi2Error;
+    }
+    SavedState *saved = (SavedState *)calloc(1, sizeof *saved);
+    if (!saved)
+        return fmi2Error;
+    fmi2Status s = inner.fmi2DeSerializeFMUstate(g->inner, serializedState + 1, size - 1, &saved->inner);
+    if (s > fmi2Warning || g->flagged) {
+        free(saved);
+        return settle(g, s > fmi2Warning ? s : fmi2Error);
+    }
+    saved->state = st;
+    if (*FMUstate)
+        fmi2FreeFMUstate(c, FMUstate);
+    *FMUstate = saved;
+    return settle(g, s);
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    GUARD(fmi2GetDirectionalDerivative, ST_ANY_BUT_FATAL);
+    (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown, (void)dvUnknown;
+    host_log(g, fmi2Error, "logStatusError", "fmi2GetDirectionalDerivative is not provided by this FMU");
+    return fmi2Error;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[])
+{
+    GUARD(fmi2SetRealInputDerivatives, ST_ANY_BUT_FATAL);
+    (void)vr, (void)nvr, (void)order, (void)value;
+    host_log(g, fmi2Error, "logStatusError", "fmi2SetRealInputDerivatives: canInterpolateInputs is false");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[])
+{
+    GUARD(fmi2GetRealOutputDerivatives, ST_ANY_BUT_FATAL);
+    (void)vr, (void)nvr, (void)order, (void)value;
+    host_log(g, fmi2Error, "logStatusError", "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0");
+    return fmi2Error;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    GUARD(fmi2DoStep, MASK_fmi2DoStep);
+    if (!(communicationStepSize > 0.0) || !isfinite(communicationStepSize) || !isfinite(currentCommunicationPoint)) {
+        host_log(g, fmi2Error, "logStatusError",
+                 "fmi2DoStep: communication step size h = %g s at t = %g s is invalid (valid: h > 0, finite)",
+                 communicationStepSize, currentCommunicationPoint);
+        g->state = ST_ERROR;
+        return fmi2Error;
+    }
+    return settle(g, inner.fmi2DoStep(g->inner, currentCommunicationPoint, communicationStepSize,
+                                      noSetFMUStatePriorToCurrentPoint));
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    GUARD(fmi2CancelStep, ST_ANY_BUT_FATAL);
+    host_log(g, fmi2Error, "logStatusError", "fmi2CancelStep: doStep is synchronous, nothing to cancel");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    GUARD(fmi2GetStatus, MASK_fmi2Status);
+    (void)s, (void)value;
+    host_log(g, fmi2Error, "logStatusError", "fmi2GetStatus: doStep never returns fmi2Pending");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    GUARD(fmi2GetRealStatus, MASK_fmi2Status);
+    return settle(g, inner.fmi2GetRealStatus(g->inner, s, value));
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    GUARD(fmi2GetIntegerStatus, MASK_fmi2Status);
+    (void)s, (void)value;
+    host_log(g, fmi2Error, "logStatusError", "fmi2GetIntegerStatus: no integer status is defined");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    GUARD(fmi2GetBooleanStatus, MASK_fmi2Status);
+    (void)s, (void)value;
+    host_log(g, fmi2Error, "logStatusError", "fmi2GetBooleanStatus: no boolean status is provided");
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    GUARD(fmi2GetStringStatus, MASK_fmi2Status);
+    (void)s, (void)value;
+    host_log(g, fmi2Error, "logStatusError", "fmi2GetStringStatus: doStep never returns fmi2Pending");
+    return fmi2Error;
+}

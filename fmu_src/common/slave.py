@@ -1,0 +1,262 @@
+"""One pythonfmu slave for every model: variables from the ModelDef, checks, state.
+
+A model plugs in with a ModelDef and a class of equations that has
+`configure(params)`, `seed(n)` (if it has noise), `check_inputs(*inputs)`,
+`initialize(*inputs)`, `step(h, *inputs)`, `get_state()` and `set_state()`.
+
+Errors are never raised into pythonfmu (it turns any exception into fmi2Fatal
+and frees the instance, so the host's next call crashes): they are logged with
+status error, and the C guard in front of the pythonfmu binary (guard.c) turns
+such a log into the fmi2Error return of the call that caused it.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Optional
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Status
+
+from .description import model_description
+from .variables import ModelDef
+
+INSTANTIATED, INIT, STEP, TERMINATED = "instantiated", "initialization", "step", "terminated"
+
+
+class ModelSlave(Fmi2Slave):
+    """Generic slave: subclasses set `definition` and `model_type`."""
+
+    definition: ModelDef
+    model_type: type
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        d = self.definition
+        self.modelName = d.name
+        self.description = d.description
+        self._vars = d.variables
+        self._vals: list = [v.start for v in d.variables]
+        self._by_type = {
+            t: frozenset(i for i, v in enumerate(d.variables) if v.type == t) for t in ("Real", "Integer", "Boolean")
+        }
+        self._inputs = [i for i, v in enumerate(d.variables) if v.causality == "input"]
+        self._outputs = [i for i, v in enumerate(d.variables) if v.causality == "output"]
+        self._params = [i for i, v in enumerate(d.variables) if v.causality == "parameter"]
+        self._input_set = frozenset(self._inputs)
+        self._mode = INSTANTIATED
+        self._dirty = True  # parameters changed since the model was configured
+        self._stale = True  # inputs changed since the outputs were computed
+        self.model = self.model_type()
+
+    # -- modelDescription.xml -----------------------------------------------
+    def to_xml(self, model_options: Optional[dict] = None):
+        from pythonfmu._version import __version__
+
+        cosim = {
+            "needsExecutionTool": "false",
+            "canHandleVariableCommunicationStepSize": "true",
+            "canInterpolateInputs": "false",
+            "maxOutputDerivativeOrder": "0",
+            "canRunAsynchronuously": "false",
+            "canBeInstantiatedOnlyOncePerProcess": "false",
+            "canNotUseMemoryManagementFunctions": "true",
+            "canGetAndSetFMUstate": "true",
+            "canSerializeFMUstate": "true",
+            "providesDirectionalDerivative": "false",
+        }
+        return model_description(self.definition, cosim, f"adxl-fmu over PythonFMU {__version__}")
+
+    # -- errors -------------------------------------------------------------
+    def _error(self, msg: str) -> None:
+        self.log(f"{self.definition.name} '{self.instance_name}': {msg}", Fmi2Status.error, "logStatusError")
+
+    def _guarded(self, what: str, fn, *args):
+        """Run fn; turn any unexpected exception into a logged error (never fatal)."""
+        try:
+            return fn(*args)
+        except Exception as e:  # a bug must not take the host down
+            self._error(f"{what} failed: {type(e).__name__}: {e}")
+            return None
+
+    # -- get / set ----------------------------------------------------------
+    def _get(self, kind: str, vrs) -> list:
+        if not self._by_type[kind].issuperset(vrs):
+            bad = [vr for vr in vrs if vr not in self._by_type[kind]]
+            self._error(f"get{kind}: value references {bad} are not {kind} variables of this model")
+            return [False if kind == "Boolean" else 0] * len(vrs)
+        if self._stale and self._mode == STEP:
+            self._guarded("output update", self._refresh_outputs)
+        v = self._vals
+        return [v[i] for i in vrs]
+
+    def get_real(self, vrs):
+        return self._get("Real", vrs)
+
+    def get_integer(self, vrs):
+        return self._get("Integer", vrs)
+
+    def get_boolean(self, vrs):
+        return self._get("Boolean", vrs)
+
+    def get_string(self, vrs):
+        self._error(f"getString: this model has no String variables (asked for {list(vrs)})")
+        return [""] * len(vrs)
+
+    def _set(self, kind: str, vrs, values, cast) -> None:
+        vals = self._vals
+        if self._input_set.issuperset(vrs) and self._by_type[kind].issuperset(vrs):
+            for vr, x in zip(vrs, values):  # the hot path: inputs every step
+                vals[vr] = cast(x)
+            self._stale = True
+            return
+        if not self._by_type[kind].issuperset(vrs):
+            bad = [vr for vr in vrs if vr not in self._by_type[kind]]
+            self._error(f"set{kind}: value references {bad} are not {kind} variables of this model")
+            return
+        new = []
+        for vr, x in zip(vrs, values):
+            var = self._vars[vr]
+            x = cast(x)
+            if var.causality == "output":
+                self._error(f"{var.name} is an output and cannot be set")
+                return
+            if var.causality == "parameter" and self._mode in (STEP, TERMINATED):
+                if not var.tunable:
+                    self._error(
+                        f"{var.name} is a fixed parameter: it can only be set before initialisation "
+                        f"ends (refused {x!r}, keeps {vals[vr]!r})"
+                    )
+                    return
+                why = var.check(x)
+                if why:
+                    self._error(f"{why}; keeps {vals[vr]!r}")
+                    return
+            new.append((vr, x))
+        for vr, x in new:
+            if self._vars[vr].causality == "parameter":
+                self._dirty = True
+            vals[vr] = x
+        self._stale = True
+
+    def set_real(self, vrs, values):
+        self._set("Real", vrs, values, float)
+
+    def set_integer(self, vrs, values):
+        self._set("Integer", vrs, values, int)
+
+    def set_boolean(self, vrs, values):
+        self._set("Boolean", vrs, values, bool)
+
+    def set_string(self, vrs, values):
+        self._error(f"setString: this model has no String variables (value references {list(vrs)})")
+
+    # -- life cycle ---------------------------------------------------------
+    def enter_initialization_mode(self):
+        self._mode = INIT
+
+    def _params_dict(self) -> dict:
+        v, d = self._vals, self._vars
+        return {d[i].name: v[i] for i in self._params}
+
+    def _input_values(self) -> list:
+        v = self._vals
+        return [v[i] for i in self._inputs]
+
+    def _validate(self, which) -> Optional[str]:
+        for i in which:
+            why = self._vars[i].check(self._vals[i])
+            if why:
+                return why
+        return None
+
+    def _configure(self) -> Optional[str]:
+        why = self._validate(self._params)
+        if why:
+            return why
+        self.model.configure(self._params_dict())
+        self._dirty = False
+        return None
+
+    def exit_initialization_mode(self):
+        self._guarded("exitInitializationMode", self._exit_init)
+
+    def _exit_init(self):
+        why = self._validate(self._params) or self._validate(self._inputs)
+        if why:
+            self._error(f"initialisation refused: {why}")
+            return
+        self.model.configure(self._params_dict())
+        why = self.model.check_inputs(*self._input_values())
+        if why:
+            self._error(f"initialisation refused: {why}")
+            return
+        if "seed" in self.definition.names("parameter"):
+            self.model.seed(self._vals[self.definition.vr("seed")])
+        self._write_outputs(self.model.initialize(*self._input_values()))
+        self._dirty = False
+        self._mode = STEP
+
+    def _write_outputs(self, out) -> None:
+        vals = self._vals
+        for vr, y in zip(self._outputs, out):
+            vals[vr] = y
+        self._stale = False
+
+    def _refresh_outputs(self):
+        self._write_outputs(self.model.outputs(*self._input_values()))
+
+    def terminate(self):
+        self._mode = TERMINATED
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._mode != STEP:
+            self._error(f"doStep called in {self._mode} mode")
+            return False
+        if not step_size > 0.0 or not math.isfinite(step_size):
+            self._error(f"doStep: communication step size h = {step_size!r} s is invalid (valid: > 0 and finite)")
+            return False
+        if self._dirty:
+            why = self._configure()
+            if why:
+                self._error(f"doStep refused: {why}")
+                return False
+        ok = self._guarded("doStep", self._step, step_size)
+        return bool(ok)
+
+    def _step(self, h: float) -> bool:
+        inputs = self._input_values()
+        why = None
+        if not self.model.inputs_ok(*inputs):
+            why = self._validate(self._inputs) or f"inputs {inputs} are not valid"
+        if why is None:
+            why = self.model.check_inputs(*inputs)
+        if why:
+            self._error(f"doStep refused at this step: {why}")
+            return False
+        self._write_outputs(self.model.step(h, *inputs))
+        return True
+
+    # -- state --------------------------------------------------------------
+    def _get_fmu_state(self) -> dict:
+        return {
+            "vals": list(self._vals),
+            "mode": self._mode,
+            "dirty": self._dirty,
+            "stale": self._stale,
+            "model": self.model.get_state(),
+        }
+
+    def _set_fmu_state(self, state: dict) -> None:
+        self._guarded("setFMUstate", self._restore, state)
+
+    def _restore(self, state: dict) -> None:
+        vals = list(state["vals"])
+        if len(vals) != len(self._vars):
+            self._error(f"setFMUstate: the state holds {len(vals)} values, this model has {len(self._vars)}")
+            return
+        self._vals = vals
+        self._mode = state["mode"]
+        self.model.configure(self._params_dict())
+        self.model.set_state(state["model"])
+        self._dirty = bool(state["dirty"])
+        self._stale = bool(state["stale"])
