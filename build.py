@@ -152,9 +152,10 @@ def build_all() -> None:
             build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
-    extra = ROOT / "tools" / "build_extra.py"
-    if extra.exists():  # SSP and native parts, once they exist
-        subprocess.run([sys.executable, str(extra)], check=True, cwd=ROOT)
+    # further steps (the SSP, the native FMUs), one script each, run in name order
+    for step in sorted((ROOT / "tools" / "build_steps").glob("*.py")):
+        log(f"step {step.name}")
+        subprocess.run([sys.executable, str(step)], check=True, cwd=ROOT)
 
 
 # -- verbs -------------------------------------------------------------------------

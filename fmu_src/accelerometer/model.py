@@ -105,7 +105,7 @@ class AccelerometerModel:
         t = ax + ay + az + T + Vs
         return t - t == 0.0 and Vs > 0.0 and T > -273.15
 
-    def outputs(self, ax, ay, az, T, Vs, st) -> tuple:
+    def outputs(self, t, ax, ay, az, T, Vs, st) -> tuple:
         return self._outputs(T, Vs)
 
     def check_inputs(self, ax, ay, az, T, Vs, st) -> Optional[str]:
@@ -117,7 +117,7 @@ class AccelerometerModel:
             )
         return None
 
-    def initialize(self, ax, ay, az, T, Vs, st) -> tuple:
+    def initialize(self, t, ax, ay, az, T, Vs, st) -> tuple:
         """Filter settled on the start inputs, noise drawn from its stationary law."""
         xs = self._inputs(ax, ay, az, T, Vs, st)
         self.s = [0.0, 0.0, 0.0]
@@ -131,7 +131,7 @@ class AccelerometerModel:
                 self.n[i] = ax_[11] * (self.vs_ref / Vs) * g.normal()
         return self._outputs(T, Vs)
 
-    def step(self, h, ax, ay, az, T, Vs, st) -> tuple:
+    def step(self, t, h, ax, ay, az, T, Vs, st) -> tuple:
         """Eqs. 1-9 over one communication step of length h (inputs held)."""
         if h != self._h:
             self._decay = [

@@ -108,7 +108,17 @@ static void host_log(Guard *g, fmi2Status status, const char *category, const ch
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    g->host.logger(g->host.componentEnvironment, g->name, status, category, "%s", msg);
+    /* The message goes as the format itself (hosts such as fmpy do not expand
+     * arguments), with every '%' doubled so that hosts that do expand print it. */
+    char escaped[4096];
+    size_t j = 0;
+    for (size_t i = 0; msg[i] && j + 2 < sizeof escaped; i++) {
+        if (msg[i] == '%')
+            escaped[j++] = '%';
+        escaped[j++] = msg[i];
+    }
+    escaped[j] = 0;
+    g->host.logger(g->host.componentEnvironment, g->name, status, category, escaped);
 }
 
 /* pythonfmu's logger: note errors, pass the message on (errors always). */

@@ -1,8 +1,11 @@
 """One pythonfmu slave for every model: variables from the ModelDef, checks, state.
 
 A model plugs in with a ModelDef and a class of equations that has
-`configure(params)`, `seed(n)` (if it has noise), `check_inputs(*inputs)`,
-`initialize(*inputs)`, `step(h, *inputs)`, `get_state()` and `set_state()`.
+`configure(params)` (a dict by name), `seed(n)` (if it has a `seed` parameter),
+`inputs_ok(*inputs)` (a fast finite test), `check_inputs(*inputs)` (None or why
+not), `initialize(t, *inputs)`, `step(t, h, *inputs)` and `outputs(t, *inputs)`
+(each returning the outputs in the definition's order), `get_state()` and
+`set_state()` (JSON-able).  Inputs come in the definition's order.
 
 Errors are never raised into pythonfmu (it turns any exception into fmi2Fatal
 and frees the instance, so the host's next call crashes): they are logged with
@@ -46,6 +49,7 @@ class ModelSlave(Fmi2Slave):
         self._mode = INSTANTIATED
         self._dirty = True  # parameters changed since the model was configured
         self._stale = True  # inputs changed since the outputs were computed
+        self._time = 0.0  # the present communication point
         self.model = self.model_type()
 
     # -- modelDescription.xml -----------------------------------------------
@@ -151,7 +155,10 @@ class ModelSlave(Fmi2Slave):
         self._error(f"setString: this model has no String variables (value references {list(vrs)})")
 
     # -- life cycle ---------------------------------------------------------
-    def enter_initialization_mode(self):
+    def setup_experiment(self, start_time=0.0, *args):
+        self._time = float(start_time)
+
+    def enter_initialization_mode(self, *args):
         self._mode = INIT
 
     def _params_dict(self) -> dict:
@@ -192,7 +199,7 @@ class ModelSlave(Fmi2Slave):
             return
         if "seed" in self.definition.names("parameter"):
             self.model.seed(self._vals[self.definition.vr("seed")])
-        self._write_outputs(self.model.initialize(*self._input_values()))
+        self._write_outputs(self.model.initialize(self._time, *self._input_values()))
         self._dirty = False
         self._mode = STEP
 
@@ -203,7 +210,7 @@ class ModelSlave(Fmi2Slave):
         self._stale = False
 
     def _refresh_outputs(self):
-        self._write_outputs(self.model.outputs(*self._input_values()))
+        self._write_outputs(self.model.outputs(self._time, *self._input_values()))
 
     def terminate(self):
         self._mode = TERMINATED
@@ -220,10 +227,10 @@ class ModelSlave(Fmi2Slave):
             if why:
                 self._error(f"doStep refused: {why}")
                 return False
-        ok = self._guarded("doStep", self._step, step_size)
+        ok = self._guarded("doStep", self._step, current_time, step_size)
         return bool(ok)
 
-    def _step(self, h: float) -> bool:
+    def _step(self, t: float, h: float) -> bool:
         inputs = self._input_values()
         why = None
         if not self.model.inputs_ok(*inputs):
@@ -233,7 +240,8 @@ class ModelSlave(Fmi2Slave):
         if why:
             self._error(f"doStep refused at this step: {why}")
             return False
-        self._write_outputs(self.model.step(h, *inputs))
+        self._write_outputs(self.model.step(t, h, *inputs))
+        self._time = t + h
         return True
 
     # -- state --------------------------------------------------------------
@@ -243,6 +251,7 @@ class ModelSlave(Fmi2Slave):
             "mode": self._mode,
             "dirty": self._dirty,
             "stale": self._stale,
+            "time": self._time,
             "model": self.model.get_state(),
         }
 
@@ -260,3 +269,4 @@ class ModelSlave(Fmi2Slave):
         self.model.set_state(state["model"])
         self._dirty = bool(state["dirty"])
         self._stale = bool(state["stale"])
+        self._time = float(state["time"])
