@@ -30,7 +30,7 @@ from .errors import UserError
 STANDARD_KEYS = ("device", "adc_bits", "vref", "supply", "orientation", "port", "baud", "started")
 COLUMNS = ["t_s", "x", "y", "z"]
 ORIENTATION = "orientation"
-TIME_COLUMNS = {"t_s": 1.0, "t_ms": 1e-3}  # name -> factor to seconds
+TIME_COLUMNS = {"t_s": 1, "t_ms": 1000}  # name -> divisor to seconds
 DEFAULT_ADC_MAX = 1023  # a 10-bit ADC (the ATmega328P), when the log does not say
 
 # Problem reasons: short, fixed categories, so a summary can count them.
@@ -42,7 +42,8 @@ OUT_OF_RANGE = "count outside ADC range"
 BAD_ORIENTATION = "bad orientation"
 NOT_UTF8 = "not UTF-8"
 PARTIAL = "partial line"  # set by the serial logger (first line after (re)connecting, torn lines)
-REASONS = (EMPTY, FIELD_COUNT, NON_NUMERIC, NOT_FINITE, OUT_OF_RANGE, BAD_ORIENTATION, NOT_UTF8, PARTIAL)
+TOO_LONG = "line too long"  # set by the serial logger (no newline for MAX_LINE bytes)
+REASONS = (EMPTY, FIELD_COUNT, NON_NUMERIC, NOT_FINITE, OUT_OF_RANGE, BAD_ORIENTATION, NOT_UTF8, PARTIAL, TOO_LONG)
 
 _META = re.compile(r"#\s*([A-Za-z_][A-Za-z0-9_]*)\s*:\s?(.*)")
 _KEY = re.compile(r"[a-z_][a-z0-9_]*")
@@ -73,9 +74,10 @@ class Problem:
     reason: str
     text: str
     detail: str = ""  # the human sentence: what was found and what was expected
+    source_line: int | None = None  # the serial logger: the line's number in the serial stream
 
     def __str__(self) -> str:
-        return f"line {self.line}: {self.reason}: {self.detail or self.text!r}"
+        return f"line {self.line}: {self.reason}: {self.detail or repr(self.text)}"
 
 
 @dataclass
@@ -179,7 +181,7 @@ def _parse_row(text: str, line: int, columns: list[str], adc_max: int) -> Union[
         if name in TIME_COLUMNS:
             if not _FLOAT.fullmatch(value):
                 return Problem(line, NON_NUMERIC, raw, f"{name} = {value!r} is not a number")
-            t = float(value) * TIME_COLUMNS[name]
+            t = float(value) / TIME_COLUMNS[name]
             if not math.isfinite(t):
                 return Problem(line, NOT_FINITE, raw, f"{name} = {value!r} is not finite")
             t_s = t
@@ -309,6 +311,7 @@ class Writer:
         self.orientation_column = orientation_column
         self.columns = COLUMNS + ([ORIENTATION] if orientation_column else [])
         self.rows_written = 0
+        self.lines_written = 0  # lines in the file so far: the next line is lines_written + 1
         self._header_done = False
         self._last_sync = time.monotonic()
         self._f: Optional[TextIO] = open(self.path, "w", encoding="utf-8", newline="\n")
@@ -326,6 +329,7 @@ class Writer:
             raise ValueError(f"{self.path}: the log is closed")
         self._f.write(text)
         self._f.flush()
+        self.lines_written += text.count("\n")
         now = time.monotonic()
         if now - self._last_sync >= self.FSYNC_EVERY_S:
             os.fsync(self._f.fileno())
@@ -349,7 +353,7 @@ class Writer:
         t = float(t_s)
         if not math.isfinite(t):
             raise ValueError(f"t_s = {t_s!r} is not finite")
-        fields = [repr(t), str(int(x)), str(int(y)), str(int(z))]
+        fields = [repr(round(t, 9)), str(int(x)), str(int(y)), str(int(z))]
         if self.orientation_column:
             if orientation is None or not _ORIENT.fullmatch(orientation):
                 raise ValueError(f"orientation = {orientation!r}: expected a name of letters, digits, '_.+-'")

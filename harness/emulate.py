@@ -1,0 +1,417 @@
+"""A virtual Arduino on a pseudo-terminal (the engine of `harness emulate`).
+
+It plays firmware/adxl335_logger: the same `# key: value` announcement, the
+header `t_ms,x,y,z` and rows ending in "\\r\\n" (Serial.println), with counts
+from the simulated bench (`BenchStream`), paced in real time or `speed` times
+faster.  Like an UNO it resets when a host opens the port (DTR): a boot delay,
+the announcement again, `t_ms` from 0; the simulated sensor goes on.  While no
+host has the port open nothing is sent and the simulation waits.
+
+Faults for testing host software (the logger's tests use them all): garbage
+lines (each bad by construction: wrong field count, non-numeric, out of the
+ADC range, not UTF-8, empty), rows split into two writes with a pause, and
+hang-ups: the port vanishes (link removed, pty closed), optionally after half
+a row, and comes back on a new pty under the same link after a pause.
+
+`record` writes what was sent, one JSON object a line:
+`{"n", "kind": meta|header|row|garbage|torn, "text", "delivered", "session", "sample"}`
+("delivered": every byte went into the pty while a host had it open).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import select
+import signal
+import termios
+import time
+import tty
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, TextIO
+
+import numpy as np
+
+from .errors import UserError
+
+# The sketch's announcement and defaults (firmware/adxl335_logger/adxl335_logger.ino;
+# tests/test_emulate.py checks that these agree with the sketch's source).
+SKETCH_KEYS = ("device", "adc_bits", "vref", "supply", "rate_hz", "firmware")
+SKETCH_HEADER = "t_ms,x,y,z"
+FIRMWARE = "adxl335_logger 1"
+DEFAULT_RATE_HZ = 100
+DEFAULT_BAUD = 115200
+EOL = b"\r\n"  # Serial.println
+POLL_S = 0.02  # how often the host's presence is checked while idle
+
+
+@dataclass
+class Faults:
+    garbage: float = 0.0  # probability, per row, of a garbage line before it
+    split: float = 0.0  # probability that a row goes out in two writes
+    split_pause: float = 0.02  # wall seconds between the two writes
+    hangup_at: list[float] = field(default_factory=list)  # simulated seconds (samples sent / rate)
+    hangup_pause: float = 1.0  # wall seconds the port stays away
+    tear: bool = False  # send half a row just before each hang-up
+    tear_pause: float = 0.2  # wall seconds between the half row and the hang-up
+    seed: int = 0
+
+    def check(self) -> None:
+        for name in ("garbage", "split"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0 <= v <= 1):
+                raise UserError(f"--{name} = {v!r}: expected a probability 0..1")
+        for name in ("split_pause", "hangup_pause", "tear_pause"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0 <= v <= 3600):
+                raise UserError(f"--{name.replace('_', '-')} = {v!r}: expected 0..3600 seconds")
+        for t in self.hangup_at:
+            if not (math.isfinite(t) and t > 0):
+                raise UserError(f"--hangup-at {t!r}: expected a positive simulated time in seconds")
+
+
+GARBAGE_KINDS = ("text", "fields", "range", "non-numeric", "bytes", "empty")
+
+
+def garbage_line(rng: random.Random, row: tuple[int, int, int, int], adc_max: int) -> tuple[str, bytes]:
+    """One bad line (without EOL), bad by construction; (kind, bytes)."""
+    kind = rng.choice(GARBAGE_KINDS)
+    t, x, y, z = row
+    fields = [str(t), str(x), str(y), str(z)]
+    if kind == "text":  # letters and spaces: one field, never '#', never the header
+        words = ["brownout", "ERR", "reset", "overflow", "noise", "ovf", "adc", "hello"]
+        text = " ".join(rng.choice(words) for _ in range(rng.randint(1, 3)))
+        return kind, text.encode()
+    if kind == "fields":  # one field too few or too many
+        if rng.random() < 0.5:
+            del fields[rng.randrange(4)]
+        else:
+            fields.insert(rng.randrange(5), str(rng.randrange(1024)))
+        return kind, ",".join(fields).encode()
+    if kind == "range":  # a count just outside 0..adc_max
+        i = rng.randrange(1, 4)
+        fields[i] = str(adc_max + 1 + rng.randrange(100)) if rng.random() < 0.5 else str(-1 - rng.randrange(100))
+        return kind, ",".join(fields).encode()
+    if kind == "non-numeric":  # a field with a letter in it, or empty
+        i = rng.randrange(4)
+        fields[i] = rng.choice(["", "x", fields[i] + "x", "1.5.2", "0x1f", "nan"])
+        if i > 0 and fields[i] == "":
+            fields[i] = "?"
+        return kind, ",".join(fields).encode()
+    if kind == "bytes":  # line noise: never valid UTF-8 (0xff), no line ends
+        body = bytes(rng.choice([b for b in range(256) if b not in (10, 13)]) for _ in range(rng.randint(1, 20)))
+        pos = rng.randrange(len(body) + 1)
+        return kind, body[:pos] + b"\xff" + body[pos:]
+    return kind, b""  # an empty line
+
+
+class VirtualPort:
+    """A pseudo-terminal whose slave is reachable by a symlink at `link`."""
+
+    def __init__(self, link: Path, baud: int = DEFAULT_BAUD) -> None:
+        self.link = Path(link)
+        self.baud = baud
+        self.master: Optional[int] = None
+        self.name: Optional[str] = None
+
+    def open(self) -> str:
+        master, slave = os.openpty()
+        tty.setraw(slave)  # no echo, no CR/LF translation: bytes pass as the sketch sent them
+        speed = getattr(termios, f"B{self.baud}", None)
+        if speed is not None:
+            attrs = termios.tcgetattr(slave)
+            attrs[4] = attrs[5] = speed
+            termios.tcsetattr(slave, termios.TCSANOW, attrs)
+        self.name = os.ttyname(slave)
+        os.close(slave)  # POLLHUP on the master now tells whether a host has the port open
+        os.set_blocking(master, False)
+        self.master = master
+        tmp = self.link.with_name(f".{self.link.name}.{os.getpid()}.tmp")
+        try:
+            if tmp.is_symlink():
+                tmp.unlink()
+            os.symlink(self.name, tmp)
+            os.replace(tmp, self.link)
+        except OSError as e:
+            self.close()
+            raise UserError(f"cannot create the link {self.link} -> {self.name}: {e.strerror or e}") from None
+        return self.name
+
+    def host_connected(self) -> bool:
+        if self.master is None:
+            return False
+        p = select.poll()
+        p.register(self.master, select.POLLIN | select.POLLHUP)
+        events = dict(p.poll(0)).get(self.master, 0)
+        if events & select.POLLIN and not events & select.POLLHUP:
+            self._drain()
+        return not events & select.POLLHUP
+
+    def _drain(self) -> None:
+        """Read and drop what the host wrote (the sketch ignores input), so it never blocks."""
+        try:
+            while os.read(self.master, 4096):
+                pass
+        except (BlockingIOError, OSError):
+            pass
+
+    def write(self, data: bytes, timeout: float = 1.0) -> bool:
+        """Write all of `data`; False when the host went away or stopped reading for `timeout`."""
+        deadline = time.monotonic() + timeout
+        view = memoryview(data)
+        while view:
+            if not self.host_connected():
+                return False
+            try:
+                n = os.write(self.master, view)
+                view = view[n:]
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    return False
+                select.select([], [self.master], [], 0.01)
+            except OSError:
+                return False
+        return True
+
+    def close(self) -> None:
+        """The port vanishes: the link goes first, then the pty."""
+        try:
+            if self.link.is_symlink() and os.readlink(self.link) == self.name:
+                self.link.unlink()
+        except OSError:
+            pass
+        if self.master is not None:
+            os.close(self.master)
+            self.master = None
+
+
+class Emulator:
+    """Streams a sample source through a VirtualPort in the sketch's format."""
+
+    def __init__(self, stream, link: Path, speed: float = 1.0, faults: Optional[Faults] = None,
+                 record: Optional[Path] = None, samples: Optional[int] = None, reset_on_open: bool = True,
+                 boot_delay: float = 1.0, baud: int = DEFAULT_BAUD, announce: Optional[dict] = None,
+                 on_ready=None) -> None:
+        self.stream = stream
+        self.rate = float(stream.rate)
+        self.port = VirtualPort(link, baud)
+        self.speed = float(speed)
+        self.faults = faults or Faults()
+        self.rng = random.Random(self.faults.seed)
+        self.samples = samples
+        self.reset_on_open = reset_on_open
+        self.boot_delay = boot_delay
+        self.announce = announce or {}
+        self.on_ready = on_ready
+        self.record_path = record
+        self._record: Optional[TextIO] = None
+        self.lines = 0
+        self.session = 0
+        self.sent = 0  # samples taken from the stream (the simulated time is sent / rate)
+        self.stats = {"rows": 0, "rows_delivered": 0, "garbage": 0, "split": 0, "torn": 0, "hangups": 0, "boots": 0}
+        self._stop: Optional[int] = None
+        self._hangups = sorted(self.faults.hangup_at)
+
+    # -- the record -------------------------------------------------------------
+    def _log(self, kind: str, data: bytes, delivered: bool, sample: Optional[int] = None, **extra) -> None:
+        self.lines += 1
+        if self._record is not None:
+            rec = {"n": self.lines, "kind": kind, "text": data.decode("utf-8", "backslashreplace"),
+                   "delivered": delivered, "session": self.session, "sample": sample, **extra}
+            self._record.write(json.dumps(rec) + "\n")
+            self._record.flush()
+
+    def _line(self, kind: str, data: bytes, sample: Optional[int] = None, **extra) -> bool:
+        ok = self.port.write(data + EOL)
+        self._log(kind, data, ok, sample, **extra)
+        return ok
+
+    # -- pacing -------------------------------------------------------------------
+    def _sleep_until(self, wall: float) -> bool:
+        """Sleep until `wall` (monotonic); False when the host left or a stop came first."""
+        while True:
+            if self._stop is not None or not self.port.host_connected():
+                return False
+            left = wall - time.monotonic()
+            if left <= 0:
+                return True
+            time.sleep(min(left, 0.05))
+
+    def _boot(self) -> None:
+        """The host opened the port: reset, wait the bootloader out, announce."""
+        self.session += 1
+        self.stats["boots"] += 1
+        if not self._sleep_until(time.monotonic() + self.boot_delay):
+            return
+        for key in SKETCH_KEYS:
+            if key in self.announce:
+                self._line("meta", f"# {key}: {self.announce[key]}".encode())
+        self._line("header", SKETCH_HEADER.encode())
+
+    def _hangup(self) -> None:
+        self.stats["hangups"] += 1
+        self.port.close()
+        end = time.monotonic() + self.faults.hangup_pause
+        while self._stop is None and time.monotonic() < end:
+            time.sleep(min(0.05, max(0.0, end - time.monotonic())))
+        if self._stop is None:
+            self.port.open()
+
+    # -- the run ------------------------------------------------------------------
+    def _handle_signal(self, signum, frame) -> None:
+        self._stop = signum
+
+    def run(self) -> dict:
+        old = {s: signal.signal(s, self._handle_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        self._record = open(self.record_path, "w", encoding="utf-8") if self.record_path else None
+        try:
+            self.port.open()
+            if self.on_ready:
+                self.on_ready(self)
+            self._loop()
+        finally:
+            self.port.close()
+            if self._record is not None:
+                self._record.close()
+            for s, h in old.items():
+                signal.signal(s, h)
+        return {"link": str(self.port.link), "lines": self.lines, "samples": self.sent,
+                "simulated_s": self.sent / self.rate, "stopped": "signal" if self._stop else "samples", **self.stats}
+
+    def _loop(self) -> None:
+        adc_max = int(self.stream.adc_max)
+        period_ms = 1000.0 / self.rate
+        k = 0  # samples since the last boot: t_ms = floor(k * 1000 / rate)
+        connected = False
+        wall0 = 0.0
+        while self._stop is None and (self.samples is None or self.sent < self.samples):
+            if not self.port.host_connected():
+                connected = False
+                time.sleep(POLL_S)
+                continue
+            if not connected:
+                connected = True
+                if self.reset_on_open or self.session == 0:
+                    if self.reset_on_open:
+                        self._boot()
+                        k = 0
+                    else:
+                        self.session += 1
+                    if not self.port.host_connected():
+                        continue
+                wall0 = time.monotonic() - k / self.rate / self.speed
+            # the next sample is due k / rate simulated seconds after the boot
+            if not self._sleep_until(wall0 + k / self.rate / self.speed):
+                continue
+            if self._hangups and self.sent / self.rate >= self._hangups[0]:
+                self._hangups.pop(0)
+                if self.faults.tear:
+                    x, y, z = self.stream.peek()
+                    text = f"{int(k * period_ms)},{x},{y},{z}".encode()
+                    part = text[: max(1, len(text) // 2)]
+                    ok = self.port.write(part)
+                    self._log("torn", part, ok)
+                    self.stats["torn"] += 1
+                    time.sleep(self.faults.tear_pause)
+                self._hangup()
+                connected = False
+                continue
+            x, y, z = self.stream.next()
+            t_ms = int(math.floor(k * period_ms + 1e-9))
+            row = (t_ms, x, y, z)
+            if self.rng.random() < self.faults.garbage:
+                kind, data = garbage_line(self.rng, row, adc_max)
+                self._line("garbage", data, garbage=kind)
+                self.stats["garbage"] += 1
+            text = f"{t_ms},{x},{y},{z}".encode()
+            if self.rng.random() < self.faults.split:
+                cut = self.rng.randrange(1, len(text) + 2)  # the second part may be only the "\r\n"
+                data = text + EOL
+                ok = self.port.write(data[:cut])
+                if ok:
+                    time.sleep(self.faults.split_pause)
+                    ok = self.port.write(data[cut:])
+                self._log("row", text, ok, self.sent, split=cut)
+                self.stats["split"] += 1
+            else:
+                ok = self._line("row", text, self.sent)
+            self.stats["rows"] += 1
+            self.stats["rows_delivered"] += ok
+            self.sent += 1
+            k += 1
+
+
+class BenchStream:
+    """Counts from the simulated bench, one sample at a time, computed in chunks
+    so a long real-time run never needs the whole run in memory."""
+
+    def __init__(self, scenario, chunk: int = 1000) -> None:
+        self.scenario = scenario
+        self.rate = float(scenario.rate)
+        from . import scenario as sc
+
+        bits, vref = sc.adc_settings(scenario)
+        self.adc_bits, self.vref, self.adc_max = bits, vref, 2 ** bits - 1
+        self.chunk = chunk
+        self._buf = np.zeros((0, 3), dtype=np.int64)
+        self._i = 0
+        self._engine = _ChunkedBench(scenario)
+
+    def _fill(self) -> None:
+        if self._i >= len(self._buf):
+            self._buf = self._engine.next(self.chunk)
+            self._i = 0
+
+    def peek(self) -> tuple[int, int, int]:
+        self._fill()
+        return tuple(int(v) for v in self._buf[self._i])
+
+    def next(self) -> tuple[int, int, int]:
+        self._fill()
+        out = tuple(int(v) for v in self._buf[self._i])
+        self._i += 1
+        return out
+
+    def close(self) -> None:
+        self._engine.close()
+
+
+class _ChunkedBench:
+    """The three FMUs of the bench kept alive between chunks, so the simulated
+    sensor (filter state, noise generators) goes on from one chunk to the next."""
+
+    def __init__(self, scenario) -> None:
+        from .fmu import Instance, fmu_path
+
+        args = scenario.arguments()
+        native = bool(args.get("native"))
+        self.h = 1.0 / float(args["rate"])
+        self.g = Instance(fmu_path("GravitySource", native), "gravity", start=args["gravity"])
+        ax, ay, az = self.g.get("ax", "ay", "az")
+        self.a = Instance(fmu_path("Accelerometer", native), "accelerometer",
+                          start={**args["accelerometer"], "ax_in": ax, "ay_in": ay, "az_in": az})
+        vx, vy, vz = self.a.get("vx_out", "vy_out", "vz_out")
+        self.d = Instance(fmu_path("ArduinoADC", native), "adc", start={**args["adc"], "vx_in": vx, "vy_in": vy, "vz_in": vz})
+        self._counts = lambda: self.d.get("x_counts", "y_counts", "z_counts")
+
+    def next(self, n: int) -> np.ndarray:
+        out = np.empty((n, 3), dtype=np.int64)
+        g, a, d, h = self.g, self.a, self.d, self.h
+        get_f = g.getter(["ax", "ay", "az"])
+        set_a = a.setter(["ax_in", "ay_in", "az_in"])
+        get_v = a.getter(["vx_out", "vy_out", "vz_out"])
+        set_d = d.setter(["vx_in", "vy_in", "vz_in"])
+        for i in range(n):
+            out[i] = self._counts()
+            g.step(h)
+            set_a(get_f())
+            a.step(h)
+            set_d(get_v())
+            d.step(h)
+        return out
+
+    def close(self) -> None:
+        for inst in (self.d, self.a, self.g):
+            inst.close()
