@@ -1,0 +1,215 @@
+/* model.c: the Accelerometer's equations (MODEL.md, eqs. 1-9) in C.
+ *
+ * A line-by-line twin of fmu_src/accelerometer/model.py, which is the readable
+ * reference: every expression is evaluated with the same operands in the same
+ * order (C and Python both evaluate a + b + c as (a + b) + c), the same libm
+ * functions (exp, sqrt, log, sin, cos, as Python's math module calls them)
+ * and no fused multiply-add, so the two give the same doubles to the last bit.
+ * Keep them in step: tests/vectors/ checks both against the same numbers.
+ */
+/* No contraction of a * b + c into an fma (it rounds once instead of twice);
+ * this also holds when someone compiles the sources with their own flags. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#endif
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model_vars.h"
+#include "rng.h"
+
+static const double G_N = 9.80665;                       /* variables.G_N */
+static const double HALF_PI = 3.141592653589793 / 2.0;   /* math.pi / 2.0 */
+static const double TWO_PI = 2.0 * 3.141592653589793;    /* 2.0 * math.pi */
+
+/* One present sensing axis: model.py's per-axis tuple, plus its decay factors. */
+typedef struct {
+    int i, j, k;  /* this axis and the two others, ascending */
+    double cj, ck; /* misalignment + cross-axis towards j and k */
+    double nl;     /* nonlinearity / full_scale */
+    double bias, tcb, stg, sens, tcs;
+    double sigma; /* stationary noise rms at Vs_ref */
+    double tau;   /* filter time constant */
+    double e, q;  /* exp(-h/tau), sqrt(1 - exp(-2h/tau)) for the step size h below */
+} Axis;
+
+struct Model {
+    double s[3], n[3]; /* filter and noise states */
+    AdxlRng rng;
+    double h; /* step size the decay factors were computed for (-1: none) */
+    int channels;
+    int noise_on;
+    double vs_ref, sens_nominal, swing_low, swing_margin;
+    Axis axes[3];
+};
+
+static const int OUT_A[3] = {VR_ax_out, VR_ay_out, VR_az_out};
+static const int OUT_V[3] = {VR_vx_out, VR_vy_out, VR_vz_out};
+
+/* VR_<prefix><axis><other axis> tables, so configure reads like model.py's f-strings */
+static const int BIAS[3] = {VR_bias_x, VR_bias_y, VR_bias_z};
+static const int NONLIN[3] = {VR_nonlinearity_x, VR_nonlinearity_y, VR_nonlinearity_z};
+static const int TC_BIAS[3] = {VR_tc_bias_x, VR_tc_bias_y, VR_tc_bias_z};
+static const int SELF_TEST[3] = {VR_self_test_x, VR_self_test_y, VR_self_test_z};
+static const int SENS[3] = {VR_sensitivity_x, VR_sensitivity_y, VR_sensitivity_z};
+static const int TC_SENS[3] = {VR_tc_sensitivity_x, VR_tc_sensitivity_y, VR_tc_sensitivity_z};
+static const int NOISE[3] = {VR_noise_density_x, VR_noise_density_y, VR_noise_density_z};
+static const int BW[3] = {VR_bandwidth_x, VR_bandwidth_y, VR_bandwidth_z};
+static const int MIS[3][3] = {{-1, VR_misalignment_xy, VR_misalignment_xz},
+                              {VR_misalignment_yx, -1, VR_misalignment_yz},
+                              {VR_misalignment_zx, VR_misalignment_zy, -1}};
+static const int CROSS[3][3] = {{-1, VR_cross_axis_xy, VR_cross_axis_xz},
+                                {VR_cross_axis_yx, -1, VR_cross_axis_yz},
+                                {VR_cross_axis_zx, VR_cross_axis_zy, -1}};
+
+size_t model_size(void) { return sizeof(struct Model); }
+
+void model_configure(Model *m, const double *p)
+{
+    int channels = (int)p[VR_channels];
+    /* validated to 1..3 before any step; clamped here only so that a state
+     * restored from before initialisation can never index out of bounds */
+    m->channels = channels < 1 ? 1 : channels > 3 ? 3 : channels;
+    m->vs_ref = p[VR_supply_reference];
+    m->sens_nominal = p[VR_sensitivity_nominal];
+    m->swing_low = p[VR_swing_low];
+    m->swing_margin = p[VR_swing_high_margin];
+    m->noise_on = p[VR_noise_enabled] != 0.0;
+    const double fs = p[VR_full_scale];
+    for (int i = 0; i < m->channels; i++) {
+        Axis *a = &m->axes[i];
+        const int j = i == 0 ? 1 : 0, k = i == 2 ? 1 : 2; /* the two other axes, ascending */
+        const double bw = p[BW[i]];
+        a->i = i;
+        a->j = j;
+        a->k = k;
+        a->cj = p[MIS[i][j]] + p[CROSS[i][j]];
+        a->ck = p[MIS[i][k]] + p[CROSS[i][k]];
+        a->nl = p[NONLIN[i]] / fs;
+        a->bias = p[BIAS[i]];
+        a->tcb = p[TC_BIAS[i]];
+        a->stg = p[SELF_TEST[i]];
+        a->sens = p[SENS[i]];
+        a->tcs = p[TC_SENS[i]];
+        a->sigma = p[NOISE[i]] * sqrt(HALF_PI * bw); /* sigma at Vs_ref */
+        a->tau = 1.0 / (TWO_PI * bw);
+    }
+    m->h = -1.0;
+}
+
+void model_seed(Model *m, uint64_t seed) { adxl_rng_seed(&m->rng, seed); }
+
+/* Eqs. 1-4: the filter input x_i of every present axis. */
+static void filter_inputs(const Model *m, const double *v, double xs[3])
+{
+    const double u[3] = {v[VR_ax_in] / G_N, v[VR_ay_in] / G_N, v[VR_az_in] / G_N};
+    const double dT = v[VR_temperature] - 25.0;
+    const double r = v[VR_supply_voltage] / m->vs_ref;
+    const int st = v[VR_self_test] != 0.0;
+    for (int c = 0; c < m->channels; c++) {
+        const Axis *a = &m->axes[c];
+        double w = u[a->i] + a->cj * u[a->j] + a->ck * u[a->k];
+        w = w + a->nl * w * w;
+        double x = w + a->bias + a->tcb * dT;
+        if (st)
+            x = x + a->stg * r * r;
+        xs[c] = x;
+    }
+}
+
+/* Eqs. 7-9 from the present state: a_i and v_i of every axis (absent ones 0). */
+void model_outputs(Model *m, double t, double *v)
+{
+    const double Vs = v[VR_supply_voltage];
+    const double half = Vs / 2.0;
+    const double r = Vs / m->vs_ref;
+    const double lo = m->swing_low;
+    const double hi = Vs - m->swing_margin;
+    const double scale = m->sens_nominal * Vs / m->vs_ref;
+    const double dT = v[VR_temperature] - 25.0;
+    (void)t;
+    for (int i = 0; i < 3; i++) {
+        v[OUT_A[i]] = 0.0;
+        v[OUT_V[i]] = 0.0;
+    }
+    for (int c = 0; c < m->channels; c++) {
+        const Axis *a = &m->axes[c];
+        const int i = a->i;
+        const double S = a->sens * r * (1.0 + a->tcs * dT);
+        double out = half + S * (m->s[i] + m->n[i]);
+        if (out < lo)
+            out = lo;
+        if (out > hi)
+            out = hi;
+        v[OUT_A[i]] = (out - half) / scale;
+        v[OUT_V[i]] = out;
+    }
+}
+
+int model_inputs_ok(const Model *m, const double *v)
+{
+    const double T = v[VR_temperature], Vs = v[VR_supply_voltage];
+    const double t = v[VR_ax_in] + v[VR_ay_in] + v[VR_az_in] + T + Vs;
+    (void)m;
+    return t - t == 0.0 && Vs > 0.0 && T > -273.15;
+}
+
+int model_check_inputs(const Model *m, const double *v, char *why, size_t n)
+{
+    const double Vs = v[VR_supply_voltage];
+    if (m->swing_low >= Vs - m->swing_margin) {
+        char r1[32], r2[32];
+        snprintf(why, n,
+                 "swing_low = %s V is not below supply_voltage - swing_high_margin = %s V: the output swing is empty",
+                 adxl_repr(m->swing_low, r1), adxl_repr(Vs - m->swing_margin, r2));
+        return 1;
+    }
+    return 0;
+}
+
+/* Filter settled on the start inputs, noise drawn from its stationary law. */
+void model_initialize(Model *m, double t, double *v)
+{
+    double xs[3];
+    const double Vs = v[VR_supply_voltage];
+    filter_inputs(m, v, xs);
+    for (int i = 0; i < 3; i++)
+        m->s[i] = m->n[i] = 0.0;
+    for (int c = 0; c < m->channels; c++) {
+        const Axis *a = &m->axes[c];
+        m->s[a->i] = xs[c];
+        if (m->noise_on)
+            m->n[a->i] = a->sigma * (m->vs_ref / Vs) * adxl_rng_normal(&m->rng);
+    }
+    model_outputs(m, t, v);
+}
+
+/* Eqs. 1-9 over one communication step of length h (inputs held). */
+void model_step(Model *m, double t, double h, double *v)
+{
+    double xs[3];
+    if (h != m->h) {
+        for (int c = 0; c < m->channels; c++) {
+            Axis *a = &m->axes[c];
+            a->e = exp(-h / a->tau);
+            a->q = sqrt(1.0 - exp(-2.0 * h / a->tau));
+        }
+        m->h = h;
+    }
+    filter_inputs(m, v, xs);
+    const double vr = m->vs_ref / v[VR_supply_voltage];
+    for (int c = 0; c < m->channels; c++) {
+        const Axis *a = &m->axes[c];
+        const int i = a->i;
+        m->s[i] = xs[c] + (m->s[i] - xs[c]) * a->e;
+        if (m->noise_on)
+            m->n[i] = m->n[i] * a->e + a->sigma * vr * a->q * adxl_rng_normal(&m->rng);
+    }
+    model_outputs(m, t + h, v);
+}
