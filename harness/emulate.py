@@ -264,7 +264,12 @@ class Emulator:
         self._stop = signum
 
     def run(self) -> dict:
-        old = {s: signal.signal(s, self._handle_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        old = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                old[sig] = signal.signal(sig, self._handle_signal)
+            except ValueError:  # not the main thread (an emulator inside a test): no handlers
+                pass
         self._record = open(self.record_path, "w", encoding="utf-8") if self.record_path else None
         try:
             self.port.open()
@@ -275,8 +280,8 @@ class Emulator:
             self.port.close()
             if self._record is not None:
                 self._record.close()
-            for s, h in old.items():
-                signal.signal(s, h)
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
         return {"link": str(self.port.link), "lines": self.lines, "samples": self.sent,
                 "simulated_s": self.sent / self.rate, "stopped": "signal" if self._stop else "samples", **self.stats}
 
