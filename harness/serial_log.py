@@ -138,6 +138,14 @@ def _metadata_order(keys) -> list[str]:
     return std + sorted(k for k in keys if k not in std)
 
 
+def _why(e: Exception) -> str:
+    """A short reason for a lost port."""
+    text = str(e)
+    if "returned no data" in text:  # pyserial's words when the other end hung up
+        return "the device hung up"
+    return (text or type(e).__name__)[:100]
+
+
 class _StopRequest:
     """SIGINT/SIGTERM set a flag instead of raising, so no write is cut in half."""
 
@@ -258,9 +266,10 @@ class Recorder:
         self.summary.warnings.append(text)
         print(f"warning: {text}", file=sys.stderr)
 
-    def _problem(self, reason: str, text: str, detail: str, serial_line: int) -> None:
-        shown = text if len(text) <= 200 else text[:200] + "..."
-        line = self._comment(f"bad line ({reason}), serial line {serial_line}: {shown!r}")
+    def _problem(self, reason: str, text: str, detail: str, serial_line: int, raw: Optional[bytes] = None) -> None:
+        shown = repr(raw[:200]) if raw is not None else repr(text[:200])  # bytes when they are not text
+        more = "..." if len(text) > 200 else ""
+        line = self._comment(f"bad line ({reason}), serial line {serial_line}: {shown}{more}")
         self.summary.problems.append(Problem(line, reason, text, detail, serial_line))
 
     # -- lines --------------------------------------------------------------------
@@ -271,8 +280,8 @@ class Recorder:
         try:
             text = raw.decode("utf-8").rstrip("\r")
         except UnicodeDecodeError:
-            self._problem(logfile.NOT_UTF8, raw.decode("utf-8", "backslashreplace").rstrip("\r"),
-                          "the line is not UTF-8 text", n)
+            raw = raw.rstrip(b"\r")
+            self._problem(logfile.NOT_UTF8, raw.decode("utf-8", "backslashreplace"), "the line is not UTF-8 text", n, raw)
             return
         stripped = text.strip()
         if stripped.startswith("#"):
@@ -370,7 +379,7 @@ class Recorder:
                             self.summary.serial_lines += 1
                             buf = b""
                         ser.close()
-                        ser = self._reopen(str(e).split(":")[0] if str(e) else type(e).__name__)
+                        ser = self._reopen(_why(e))
                         if ser is None:
                             self.summary.stopped = "interrupted" if self._stopping() else "port lost"
                             break

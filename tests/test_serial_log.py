@@ -1,0 +1,261 @@
+"""`harness log` end to end through a real pseudo-terminal: the emulator and the
+logger run as separate processes, pyserial reads a real pty (nothing mocked);
+the emulator's --record file says what was sent, the log must hold every good row
+of it, and every bad line must be reported with its line number."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import pytest
+
+from harness import logfile
+
+ROOT = Path(__file__).resolve().parent.parent
+HARNESS = [sys.executable, "-m", "harness"]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+# What each kind of injected garbage must be reported as (harness/emulate.py garbage_line).
+GARBAGE_REASONS = {
+    "text": {logfile.FIELD_COUNT},
+    "fields": {logfile.FIELD_COUNT},
+    "range": {logfile.OUT_OF_RANGE},
+    "non-numeric": {logfile.NON_NUMERIC},
+    "bytes": {logfile.NOT_UTF8},
+    "empty": {logfile.EMPTY},
+}
+
+
+class Emulator:
+    """`harness emulate` as a subprocess; stopped (SIGTERM) at the end of the test."""
+
+    def __init__(self, tmp: Path, *args: str) -> None:
+        self.link = tmp / "ttyV0"
+        self.record = tmp / "sent.jsonl"
+        self.proc = subprocess.Popen(
+            HARNESS + ["emulate", "--link", str(self.link), "--record", str(self.record), *args],
+            cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 20
+        while not self.link.exists():
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                raise AssertionError(f"the emulator did not create its link: {self.proc.communicate()}")
+            time.sleep(0.02)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        out, err = self.proc.communicate(timeout=15)
+        assert self.proc.returncode == 0, err
+        assert not self.link.exists(), "the emulator leaves no link behind"
+
+    def sent(self) -> list[dict]:
+        return [json.loads(line) for line in self.record.read_text().splitlines()]
+
+
+@pytest.fixture
+def emulator(tmp_path):
+    made = []
+
+    def start(*args):
+        e = Emulator(tmp_path, *args)
+        made.append(e)
+        return e
+
+    yield start
+    for e in made:
+        e.stop()
+
+
+def log_cmd(port, out, *args):
+    return HARNESS + ["log", "--port", str(port), "--out", str(out), *args]
+
+
+def run_log(port, out, *args, timeout=60):
+    r = subprocess.run(log_cmd(port, out, *args, "--json"), cwd=ROOT, env=ENV, capture_output=True, text=True,
+                       timeout=timeout)
+    summary = json.loads(r.stdout) if r.stdout.strip() else None
+    return r, summary
+
+
+def sent_rows(records):
+    return [r for r in records if r["kind"] == "row" and r["delivered"]]
+
+
+def as_tuple(rec):
+    return tuple(int(v) for v in rec["text"].split(","))
+
+
+def test_every_row_sent_is_logged_with_its_metadata(tmp_path, emulator):
+    emu = emulator("--speed", "10", "--boot-delay", "0.3", "--supply", "3.0")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--samples", "300", "--orientation", "z-up", "--baud", "115200")
+    assert r.returncode == 0, r.stderr
+    assert s["rows"] == 300 and s["bad_lines"] == 0 and s["gaps"] == [] and s["stopped"] == "samples"
+    log = logfile.read(out)
+    assert log.problems == []
+    m = log.metadata
+    assert (m["device"], m["adc_bits"], m["vref"], m["supply"], m["rate_hz"]) == ("ADXL335_typical", "10", "5", "3", "100")
+    assert (m["port"], m["baud"], m["orientation"]) == (str(emu.link), "115200", "z-up")
+    assert m["firmware"].startswith("adxl335_logger")
+    datetime.fromisoformat(m["started"])
+    sent = sent_rows(emu.sent())[:300]
+    assert sent[0]["sample"] == 0  # the UNO resets on open: nothing was sent before the logger came
+    assert [(r.t_s, r.x, r.y, r.z) for r in log.rows] == [
+        (t / 1000, x, y, z) for t, x, y, z in map(as_tuple, sent)]
+
+
+def test_faults_every_good_row_arrives_every_bad_line_reported(tmp_path, emulator):
+    emu = emulator("--speed", "10", "--boot-delay", "0.3", "--garbage", "0.06", "--split", "0.1",
+                   "--hangup-at", "1.5", "--hangup-pause", "0.5", "--tear", "--fault-seed", "7")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--samples", "400", "--reconnect-timeout", "10")
+    assert r.returncode == 0, r.stderr
+    records = emu.sent()
+    log = logfile.read(out)
+    assert log.problems == []  # the logger writes bad lines as comments only
+
+    # -- every good row, in order, across the hang-up --------------------------------
+    s1 = [x for x in sent_rows(records) if x["session"] == 1]
+    s2 = [x for x in sent_rows(records) if x["session"] == 2]
+    assert len(s1) == 150  # --hangup-at 1.5 simulated s at 100 Hz
+    assert any(x.get("split") for x in s1 + s2[:250]), "some rows went out in two writes"
+    expected = s1 + s2[: 400 - len(s1)]
+    assert [(r.x, r.y, r.z) for r in log.rows] == [as_tuple(x)[1:] for x in expected]
+    assert s["rows"] == 400
+    # t_s: the device's own clock within a session, going on by the host clock after the reset
+    t = [r.t_s for r in log.rows]
+    assert all(b > a for a, b in zip(t, t[1:]))
+    assert t[:150] == [as_tuple(x)[0] / 1000 for x in s1]
+    t2 = t[150:]
+    ms2 = [as_tuple(x)[0] for x in expected[150:]]
+    assert all(abs((b - t2[0]) - (m - ms2[0]) / 1000) < 1e-6 for b, m in zip(t2, ms2))
+
+    # -- the hang-up: survived, marked, the board reset ---------------------------------
+    assert len(s["gaps"]) == 1 and s["gaps"][0]["back"] and s["gaps"][0]["lost_at_s"] == t[149]
+    assert len(log.gaps) == 1 and log.rows[149].line < log.gaps[0].line < log.rows[150].line
+    assert s["device_resets"] == 1
+    assert any(c.text.startswith("reset:") for c in log.comments)
+
+    # -- every bad line that reached the logger is reported, with its line in the file ---
+    last = expected[-1]["n"]
+    garbage = [x for x in records if x["kind"] == "garbage" and x["delivered"] and x["n"] < last]
+    assert len(garbage) >= 10 and {x["garbage"] for x in garbage} == set(GARBAGE_REASONS)
+    torn = [x for x in records if x["kind"] == "torn"]
+    assert len(torn) == 1
+    problems = s["problems"]
+    reported_torn = [p for p in problems if p["reason"] == logfile.PARTIAL]
+    # the half row sent just before the hang-up is reported as a partial line, never logged as a row
+    assert [p["text"] for p in reported_torn] == [torn[0]["text"]]
+    others = [p for p in problems if p["reason"] != logfile.PARTIAL]
+    assert [p["text"] for p in others] == [x["text"] for x in garbage]
+    for p, x in zip(others, garbage):
+        assert p["reason"] in GARBAGE_REASONS[x["garbage"]], (p, x)
+    lines = out.read_text(encoding="utf-8").splitlines()
+    for p in problems:
+        assert lines[p["line"] - 1].startswith(f"# bad line ({p['reason']}), serial line {p['serial_line']}:")
+    assert s["bad_lines"] == len(problems) == len(garbage) + 1
+    counts = {k: v["count"] for k, v in s["bad_by_reason"].items()}
+    assert sum(counts.values()) == len(problems)
+
+
+def test_ctrl_c_stops_cleanly(tmp_path, emulator):
+    emu = emulator("--boot-delay", "0.2")
+    out = tmp_path / "log.csv"
+    p = subprocess.Popen(log_cmd(emu.link, out, "--json"), cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    _wait_rows(out, 20, p)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=15)
+    assert p.returncode == 0, stderr
+    s = json.loads(stdout)
+    assert s["stopped"] == "interrupted" and s["rows"] >= 20
+    log = logfile.read(out)
+    assert log.problems == [] and len(log.rows) == s["rows"]
+    assert [(r.x, r.y, r.z) for r in log.rows] == [as_tuple(x)[1:] for x in sent_rows(emu.sent())[: s["rows"]]]
+
+
+def test_a_killed_logger_loses_at_most_the_line_being_read(tmp_path, emulator):
+    emu = emulator("--speed", "2", "--boot-delay", "0.2")
+    out = tmp_path / "log.csv"
+    p = subprocess.Popen(log_cmd(emu.link, out), cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    _wait_rows(out, 30, p)
+    p.kill()
+    p.wait(timeout=10)
+    log = logfile.read(out)
+    assert log.problems == [] and len(log.rows) >= 30
+    sent = sent_rows(emu.sent())
+    assert [(r.x, r.y, r.z) for r in log.rows] == [as_tuple(x)[1:] for x in sent[: len(log.rows)]]
+    assert out.read_bytes().endswith(b"\n")
+
+
+def test_no_valid_row_exits_non_zero(tmp_path, emulator):
+    emu = emulator("--boot-delay", "30")  # it never gets to its first row
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--duration", "0.8")
+    assert r.returncode == 1
+    assert "no valid row" in r.stderr
+    assert s["rows"] == 0 and s["stopped"] == "duration" and not s["ok"]
+    assert logfile.read(out).rows == []  # the file is still a valid, empty log
+
+
+def test_a_port_that_does_not_come_back(tmp_path, emulator):
+    emu = emulator("--speed", "5", "--boot-delay", "0.2", "--hangup-at", "0.5", "--hangup-pause", "30")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--reconnect-timeout", "0.6")
+    assert r.returncode == 0, r.stderr  # rows were saved
+    assert s["stopped"] == "port lost" and s["rows"] == 50
+    assert len(s["gaps"]) == 1 and not s["gaps"][0]["back"] and s["gaps"][0]["wall_s"] >= 0.6
+    log = logfile.read(out)
+    assert len(log.rows) == 50 and "not back within 0.6 s" in log.gaps[0].text
+
+
+def test_joining_mid_stream_drops_the_first_line_as_partial(tmp_path, emulator):
+    emu = emulator("--speed", "5", "--no-reset-on-open")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--samples", "60", "--supply", "3.3", "--device", "ADXL335")
+    assert r.returncode == 0, r.stderr
+    assert [(p["reason"], p["serial_line"]) for p in s["problems"]] == [(logfile.PARTIAL, 1)]
+    log = logfile.read(out)
+    sent = [as_tuple(x) for x in sent_rows(emu.sent())]
+    got = [(round(r.t_s * 1000), r.x, r.y, r.z) for r in log.rows]
+    i = sent.index(got[0])
+    assert got == sent[i: i + 60]  # a contiguous run of what was sent
+    assert (log.metadata["supply"], log.metadata["device"], log.metadata["adc_bits"]) == ("3.3", "ADXL335", "10")
+
+
+def test_a_missing_port_is_a_clear_error(tmp_path):
+    r, s = run_log(tmp_path / "nothing", tmp_path / "log.csv", "--samples", "5")
+    assert r.returncode == 3
+    assert f"cannot open the serial port '{tmp_path / 'nothing'}'" in r.stderr
+    assert s["ok"] is False
+
+
+def test_the_user_overrides_what_the_sketch_announced(tmp_path, emulator):
+    emu = emulator("--speed", "10", "--boot-delay", "0.2", "--supply", "3.0")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--samples", "10", "--supply", "3.3")
+    assert r.returncode == 0
+    m = logfile.read(out).metadata
+    assert (m["supply"], m["sketch_supply"]) == ("3.3", "3")
+    assert any("supply" in w for w in s["warnings"]) and "warning:" in r.stderr
+
+
+def _wait_rows(path: Path, n: int, proc, timeout: float = 20) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise AssertionError(f"the logger ended early: {proc.returncode}")
+        try:
+            if len(logfile.read(path).rows) >= n:
+                return
+        except logfile.LogError:
+            pass
+        time.sleep(0.05)
+    raise AssertionError(f"fewer than {n} rows in {path} after {timeout} s")
