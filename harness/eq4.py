@@ -115,3 +115,12 @@ def supply_for_magnitude(volts: Sequence[float], target_g: float, s_ref, supply_
     r = math.sqrt(disc)
     xs = {(b + r) / (2.0 * a), (b - r) / (2.0 * a)}
     return sorted(1.0 / x for x in xs if x > 0)
+
+
+def supply_for_axis(volts: float, reading_g: float, s_ref: float, supply_ref: float) -> float:
+    """The supply at which one axis's output `volts` reads `reading_g`:
+    V = V_s / 2 + (S_ref / V_s,ref) V_s a, so V_s = V / (1/2 + a S_ref / V_s,ref)."""
+    den = 0.5 + reading_g * s_ref / supply_ref
+    if den <= 0:
+        raise ValueError(f"no positive supply reads {reading_g!r} g with S_ref = {s_ref!r} V/g at {supply_ref!r} V")
+    return float(volts) / den

@@ -2,27 +2,29 @@
 
     g = g0 (1 + b1 sin^2(phi) - b2 sin^2(2 phi)) - K_H H
 
-The GravitySource FMU evaluates the same formula; this module is only where
-the harness does the arithmetic by hand to check the FMU and the paper.
+One source of truth: the formula is the GravitySource's own
+(`fmu_src/gravity/model.py`) and the default constants are the start values
+of its definition, so the report's hand arithmetic and the FMU cannot drift.
 """
 from __future__ import annotations
 
-import math
+from fmu_src.gravity.definition import GRAVITY
+from fmu_src.gravity.model import normal_gravity as _normal_gravity
 
-GAMMA_EQUATOR = 9.780327  # m/s^2, GRS 1980
-BETA1 = 0.0053024
-BETA2 = 5.8e-6
-FREE_AIR_GRADIENT = 3.086e-6  # 1/s^2
+CONSTANTS = ("gamma_equator", "beta1", "beta2", "free_air_gradient")
+DEFAULTS = {v.name: v.start for v in GRAVITY.variables if v.causality == "parameter"}
 
 
-def normal_gravity(
-    latitude: float,
-    height: float = 0.0,
-    gamma_equator: float = GAMMA_EQUATOR,
-    beta1: float = BETA1,
-    beta2: float = BETA2,
-    free_air_gradient: float = FREE_AIR_GRADIENT,
-) -> float:
-    """Gravity in m/s^2 at `latitude` (deg) and `height` (m) above the ellipsoid."""
-    phi = math.radians(latitude)
-    return gamma_equator * (1.0 + beta1 * math.sin(phi) ** 2 - beta2 * math.sin(2.0 * phi) ** 2) - free_air_gradient * height
+def normal_gravity(latitude: float, height: float = 0.0, **constants: float) -> float:
+    """Gravity in m/s^2 at `latitude` (deg) and `height` (m); constants default to GRS 1980."""
+    unknown = set(constants) - set(CONSTANTS)
+    if unknown:
+        raise TypeError(f"unknown constants {sorted(unknown)}; expected {CONSTANTS}")
+    c = {k: float(constants.get(k, DEFAULTS[k])) for k in CONSTANTS}
+    return _normal_gravity(float(latitude), float(height), **c)
+
+
+def from_values(values: dict) -> float:
+    """Gravity for a GravitySource parameter dict (a preset's values); missing keys default."""
+    p = {**DEFAULTS, **values}
+    return normal_gravity(p["latitude"], p["height"], **{k: p[k] for k in CONSTANTS})

@@ -82,6 +82,14 @@ def test_supply_for_magnitude_with_per_axis_sensitivities():
     assert any(r == pytest.approx(supply, rel=1e-9) for r in roots)
 
 
+def test_supply_for_axis_inverts_the_ratiometric_output():
+    for supply in (2.5, 3.0, 3.3):
+        v = supply / 2 + 0.3 * supply / 3.0 * 1.0004
+        assert eq4.supply_for_axis(v, 1.0004, 0.3, 3.0) == pytest.approx(supply, rel=1e-12)
+    with pytest.raises(ValueError, match="no positive supply"):
+        eq4.supply_for_axis(1.0, -6.0, 0.3, 3.0)  # 1/2 + a k <= 0
+
+
 def test_supply_for_magnitude_without_a_solution():
     # outputs this far apart read at least 4 g at every supply (the quadratic's minimum)
     volts = [0.5, 2.5, 1.5]

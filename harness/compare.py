@@ -1,0 +1,443 @@
+"""A logged session against the model (MODEL.md `compare LOG`).
+
+Per orientation in the log, per axis: the measured mean and std in counts and
+in g (eq. 4 with 2^N - 1, and the ATmega convention with 2^N), the model's
+prediction for the log's orientation and supply in the same units, a
+tolerance band and whether the measured mean lies in it, and the supply
+voltage at which the static reading's magnitude equals local gravity.
+
+Bands are pluggable: a provider is a function `(BandContext) -> Band` that
+returns per-axis (lo, hi) mean counts; `corners` (the datasheet min/max
+presets simulated like the model) is built in, and another module adds its
+own with `register_band(name, provider)` or by defining
+`compare_band(ctx) -> Band` in a module named in `_PLUGINS`.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import eq4, logfile, scenario
+from .errors import UserError
+from .scenario import AXES, Scenario
+from .summary import stats
+
+G_N = 9.80665
+QUANTISATION_LSB = 1.0 / math.sqrt(12.0)  # rms of a uniform error over one count
+
+
+# -- the model's prediction -----------------------------------------------------
+@dataclass
+class Prediction:
+    """The simulated bench for one scenario, reduced to per-axis means."""
+
+    preset: str
+    counts: dict  # axis -> mean count
+    counts_std: dict
+    reading_g: dict  # axis -> mean of the Accelerometer's own a_out (g)
+    volts: dict  # axis -> mean output voltage
+    g_local: float  # m/s^2
+    specific_force: dict  # axis -> the gravity source's output (m/s^2)
+
+
+def predict(s: Scenario, axes=AXES) -> Prediction:
+    series = scenario.run(s)
+    return Prediction(
+        preset=s.accelerometer,
+        counts={a: float(np.mean(series[f"{a}_counts"])) for a in axes},
+        counts_std={a: float(np.std(series[f"{a}_counts"])) for a in axes},
+        reading_g={a: float(np.mean(series[f"a{a}_out"])) for a in axes},
+        volts={a: float(np.mean(series[f"v{a}_out"])) for a in axes},
+        g_local=float(series["g_local"][0]),
+        specific_force={a: float(series[f"a{a}"][0]) for a in axes},
+    )
+
+
+# -- bands ------------------------------------------------------------------------
+@dataclass
+class BandContext:
+    """What a band provider gets: the model's scenario for this log and orientation."""
+
+    scenario: Scenario
+    axes: tuple
+    family: str  # e.g. ADXL335: corners are {family}_min, {family}_max
+
+
+@dataclass
+class Band:
+    name: str
+    description: str
+    lo: dict  # axis -> lowest mean count
+    hi: dict  # axis -> highest mean count
+    members: dict = field(default_factory=dict)  # label -> per-axis mean counts that made the band
+
+
+BandProvider = Callable[[BandContext], Optional[Band]]
+
+
+def corner_band(ctx: BandContext) -> Optional[Band]:
+    """The datasheet corners: {family}_min, {family}_typical and {family}_max simulated
+    for the log's orientation and supply; per axis the lowest and highest mean count.
+    None when the family has no corner presets."""
+    known = scenario.names("Accelerometer")
+    corners = [n for n in (f"{ctx.family}_min", f"{ctx.family}_typical", f"{ctx.family}_max") if n in known]
+    if not any(n.endswith(("_min", "_max")) for n in corners):
+        return None
+    members = {}
+    for name in corners:
+        p = predict(ctx.scenario.with_(accelerometer=name), ctx.axes)
+        members[name] = p.counts
+    lo = {a: min(m[a] for m in members.values()) for a in ctx.axes}
+    hi = {a: max(m[a] for m in members.values()) for a in ctx.axes}
+    return Band("corners", "datasheet corners " + ", ".join(corners) + " simulated at the log's orientation and supply", lo, hi, members)
+
+
+BAND_PROVIDERS: dict[str, BandProvider] = {"corners": corner_band}
+# modules that may define compare_band(ctx) -> Band (later issues); looked up when asked for
+_PLUGINS = {"montecarlo": "harness.montecarlo"}
+
+
+def register_band(name: str, provider: BandProvider) -> None:
+    BAND_PROVIDERS[name] = provider
+
+
+def band_names() -> list[str]:
+    return sorted(set(BAND_PROVIDERS) | set(_PLUGINS))
+
+
+def band_provider(name: str) -> BandProvider:
+    if name in BAND_PROVIDERS:
+        return BAND_PROVIDERS[name]
+    if name in _PLUGINS:
+        try:
+            mod = importlib.import_module(_PLUGINS[name])
+        except ImportError:
+            mod = None
+        fn = getattr(mod, "compare_band", None)
+        if fn is None:
+            raise UserError(f"band {name!r} is not available in this build ({_PLUGINS[name]}.compare_band is missing)")
+        return fn
+    raise UserError(f"unknown band {name!r}; known: {', '.join(band_names())}")
+
+
+# -- the supply estimate ------------------------------------------------------------
+@dataclass
+class SupplyEstimate:
+    """The supply V_s at which |reading| = g_local / g_n under the ratiometric model."""
+
+    value: Optional[float]  # V; None when no supply makes the magnitude right
+    uncertainty: Optional[float]  # V, 1 sigma, from the counts' scatter and the quantisation
+    roots: list  # every solution (V); `value` is the one whose reading points along gravity
+    contributions: dict  # axis -> V contributed (1 sigma)
+    systematic: dict  # label -> V with another sensitivity (the datasheet corners)
+    target_g: float
+    note: str = ""
+
+
+def _volts(counts, vref, bits):
+    # a truncating ADC: count c is [c, c+1) LSB wide, its centre is the voltage estimate
+    return [float(v) for v in eq4.counts_to_volts(counts, vref, bits, eq4.ATMEGA, midpoint=True)]
+
+
+def _pick(roots, counts, vref, bits, s_ref, vs_ref, direction) -> Optional[float]:
+    """The root whose reading points most along the expected specific force."""
+    if not roots:
+        return None
+    volts = _volts(counts, vref, bits)
+
+    def along(vs):
+        r = eq4.reading_at_supply(volts, vs, s_ref, vs_ref)
+        return sum(ri * di for ri, di in zip(r, direction))
+
+    return max(roots, key=along)
+
+
+def _solve(counts, vref, bits, target, s_ref, vs_ref, direction) -> Optional[float]:
+    roots = eq4.supply_for_magnitude(_volts(counts, vref, bits), target, s_ref, vs_ref)
+    return _pick(roots, counts, vref, bits, s_ref, vs_ref, direction)
+
+
+def estimate_supply(
+    mean_counts: list,
+    sem_counts: list,
+    vref: float,
+    bits: int,
+    g_local: float,
+    s_ref,
+    vs_ref: float,
+    direction: list,
+    systematic_sensitivities: Optional[dict] = None,
+) -> SupplyEstimate:
+    """Solve |a(V_s)| = g_local / g_n for V_s and propagate the uncertainty numerically.
+
+    Counts -> volts with Vref / 2^N (the ATmega328P's truncating ADC, at the
+    centre of each count); zero g at V_s / 2; sensitivity S_ref V_s / V_s,ref.
+    Each axis's count has an uncertainty sqrt(sem^2 + 1/12) LSB (the scatter of
+    its mean, and the quantisation); dV_s/dcount by central differences.
+    """
+    target = g_local / G_N
+    roots = eq4.supply_for_magnitude(_volts(mean_counts, vref, bits), target, s_ref, vs_ref)
+    value = _pick(roots, mean_counts, vref, bits, s_ref, vs_ref, direction)
+    systematic = {}
+    for label, s in (systematic_sensitivities or {}).items():
+        v = _solve(mean_counts, vref, bits, target, s, vs_ref, direction)
+        if v is not None:
+            systematic[label] = v
+    if value is None:
+        return SupplyEstimate(None, None, roots, {}, systematic, target, "no supply makes the reading's magnitude equal local gravity")
+    contributions = {}
+    delta = 0.01  # counts; the solution is smooth, far from a double root in any real reading
+    for i, a in enumerate(AXES[: len(mean_counts)]):
+        up = list(mean_counts)
+        dn = list(mean_counts)
+        up[i] += delta
+        dn[i] -= delta
+        vu = _solve(up, vref, bits, target, s_ref, vs_ref, direction)
+        vd = _solve(dn, vref, bits, target, s_ref, vs_ref, direction)
+        if vu is None or vd is None:
+            return SupplyEstimate(value, None, roots, {}, systematic, target, "the solution is at a double root: no derivative")
+        sigma = math.sqrt(float(sem_counts[i]) ** 2 + QUANTISATION_LSB**2)
+        contributions[a] = abs((vu - vd) / (2 * delta)) * sigma
+    u = math.sqrt(sum(c * c for c in contributions.values()))
+    return SupplyEstimate(value, u, roots, contributions, systematic, target)
+
+
+# -- one comparison ------------------------------------------------------------------
+@dataclass
+class AxisResult:
+    axis: str
+    n: int
+    counts_mean: float
+    counts_std: float
+    g_paper_mean: float  # eq. 4 with 2^N - 1
+    g_paper_std: float
+    g_atmega_mean: float  # 2^N
+    g_atmega_std: float
+    model_counts: float
+    model_g_paper: float
+    model_g_atmega: float
+    model_reading_g: float  # the Accelerometer's own a_out
+    band_lo_counts: Optional[float] = None
+    band_hi_counts: Optional[float] = None
+    band_lo_g_paper: Optional[float] = None
+    band_hi_g_paper: Optional[float] = None
+    band_lo_g_atmega: Optional[float] = None
+    band_hi_g_atmega: Optional[float] = None
+    in_band: Optional[bool] = None
+
+
+@dataclass
+class GroupResult:
+    """The comparison for the rows of one orientation."""
+
+    orientation: str
+    orientation_source: str
+    n_rows: int
+    first_line: int
+    axes: list
+    magnitude_g_paper: float
+    magnitude_g_atmega: float
+    g_local: float
+    supply: Optional[SupplyEstimate]
+    band: Optional[Band]
+
+
+@dataclass
+class Settings:
+    """Where each number of the comparison came from (log metadata, option or default)."""
+
+    preset: str
+    gravity: str
+    supply: float
+    adc_bits: int
+    vref: float
+    sensitivity: float  # V/g used in eq. 4 at `supply`
+    sources: dict
+
+
+@dataclass
+class Comparison:
+    log: str
+    rows: int
+    problems: list  # [{line, reason, text}]
+    settings: Settings
+    groups: list
+
+    def all_in_band(self) -> Optional[bool]:
+        flags = [a.in_band for g in self.groups for a in g.axes if a.in_band is not None]
+        return all(flags) if flags else None
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _metadata_line(path: Path, key: str) -> Optional[int]:
+    """The line number of `# key: ...` in a log (for error messages)."""
+    try:
+        for i, text in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), start=1):
+            kv = logfile.parse_metadata(text) if text.lstrip().startswith("#") else None
+            if kv and kv[0] == key:
+                return i
+            if not text.lstrip().startswith("#") and text.strip():
+                return None
+    except OSError:
+        return None
+    return None
+
+
+def _number(log: logfile.Log, key: str, kind, lo: float, hi: float, what: str):
+    raw = log.metadata.get(key)
+    if raw is None:
+        return None
+    try:
+        value = kind(raw.split()[0]) if raw.split() else None
+    except ValueError:
+        value = None
+    if value is None or not (lo <= value <= hi):
+        line = _metadata_line(log.path, key)
+        where = f"{log.path}, line {line}" if line else str(log.path)
+        raise UserError(f"{where}: metadata {key} = {raw!r}; expected {what} in {lo:g}..{hi:g}")
+    return value
+
+
+def _family(preset: str) -> str:
+    return preset.split("_")[0]
+
+
+def settings_for(log: logfile.Log, preset=None, gravity="Kyiv", supply=None, adc_bits=None, vref=None) -> Settings:
+    """Every setting from the option if given, else the log's metadata, else the default."""
+    sources = {}
+
+    def pick(name, option, from_log, default):
+        if option is not None:
+            sources[name] = "option"
+            return option
+        if from_log is not None:
+            sources[name] = "log metadata"
+            return from_log
+        sources[name] = "default"
+        return default
+
+    known = scenario.names("Accelerometer")
+    device = log.metadata.get("device", "").strip()
+    from_device = None
+    if device:
+        for cand in (f"{device}_typical", device):
+            if cand in known:
+                from_device = cand
+                break
+    preset = pick("preset", preset, from_device, "ADXL335_typical")
+    if sources["preset"] == "log metadata":
+        sources["preset"] = f"log metadata (device: {device})"
+    supply = pick("supply", supply, _number(log, "supply", float, 1.0, 6.0, "a supply in volts"), 3.0)
+    bits = pick("adc_bits", adc_bits, _number(log, "adc_bits", int, 1, 32, "an integer number of bits"), 10)
+    vref = pick("vref", vref, _number(log, "vref", float, 0.1, 10.0, "a reference in volts"), 5.0)
+    sources["gravity"] = "option" if gravity != "Kyiv" else "default"
+    values = scenario.accelerometer_values(preset)
+    sens = eq4.ratiometric_sensitivity(values["sensitivity_nominal"], supply, values["supply_reference"])
+    return Settings(preset, gravity, float(supply), int(bits), float(vref), sens, sources)
+
+
+def _groups(log: logfile.Log, orientation: Optional[str]) -> list[tuple[str, str, list]]:
+    """(orientation, where it came from, rows) per orientation in the log."""
+    if orientation is not None:
+        return [(orientation, "option", log.rows)]
+    by: dict[str, list] = {}
+    for r in log.rows:
+        if r.orientation is not None:
+            by.setdefault(r.orientation, []).append(r)
+    if by:
+        return [(o, "orientation column", rows) for o, rows in by.items()]
+    meta = log.metadata.get("orientation")
+    if meta:
+        return [(meta, "log metadata", log.rows)]
+    return [("z-up", "default (the log names no orientation)", log.rows)]
+
+
+def compare(
+    path,
+    preset: Optional[str] = None,
+    gravity: str = "Kyiv",
+    orientation: Optional[str] = None,
+    supply: Optional[float] = None,
+    adc_bits: Optional[int] = None,
+    vref: Optional[float] = None,
+    band: str = "corners",
+    duration: float = 2.0,
+    rate: float = 100.0,
+    seed: int = 1,
+    native: bool = False,
+) -> Comparison:
+    """Compare the log at `path` with the model; see the module docstring."""
+    path = Path(path)
+    log = logfile.read(path)
+    if orientation is not None:
+        scenario.orientation_angles(orientation)  # an unknown name fails before anything runs
+    problems = [{"line": p.line, "reason": p.reason, "text": p.text, "detail": getattr(p, "detail", "")} for p in log.problems]
+    if not log.rows:
+        listed = "; ".join(str(p) for p in log.problems[:5]) or "no data lines after the header"
+        raise UserError(f"{path}: no valid rows to compare ({len(log.problems)} bad lines: {listed})")
+    st = settings_for(log, preset, gravity, supply, adc_bits, vref)
+    provider = band_provider(band)
+    values = scenario.accelerometer_values(st.preset)
+    axes = AXES[: int(values["channels"])]
+    groups = []
+    for name, source, rows in _groups(log, orientation):
+        try:
+            scenario.orientation_angles(name)
+        except UserError as e:
+            line = rows[0].line if source == "orientation column" else _metadata_line(path, "orientation")
+            raise UserError(f"{path}, line {line}: {e}") from None
+        s = Scenario(accelerometer=st.preset, gravity=st.gravity, orientation=name, supply=st.supply,
+                     duration=duration, rate=rate, seed=seed, native=native,
+                     adc_overrides={"bits": st.adc_bits, "vref": st.vref})
+        groups.append(_compare_group(rows, name, source, s, st, values, axes, provider))
+    return Comparison(str(path), len(log.rows), problems, st, groups)
+
+
+def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, axes, provider) -> GroupResult:
+    model = predict(s, axes)
+    band = provider(BandContext(s, axes, _family(st.preset)))
+    conv = lambda c, convention: float(eq4.counts_to_g(c, st.vref, st.adc_bits, st.supply, st.sensitivity, convention))  # noqa: E731
+    lsb = {c: eq4.lsb_volts(st.vref, st.adc_bits, c) / st.sensitivity for c in (eq4.PAPER, eq4.ATMEGA)}
+    results = []
+    means, sems = [], []
+    for a in axes:
+        counts = np.array([getattr(r, a) for r in rows], dtype=float)
+        cs = stats(counts)
+        means.append(cs.mean)
+        sems.append(cs.std / math.sqrt(cs.n))
+        ar = AxisResult(
+            axis=a, n=cs.n, counts_mean=cs.mean, counts_std=cs.std,
+            g_paper_mean=conv(cs.mean, eq4.PAPER), g_paper_std=cs.std * lsb[eq4.PAPER],
+            g_atmega_mean=conv(cs.mean, eq4.ATMEGA), g_atmega_std=cs.std * lsb[eq4.ATMEGA],
+            model_counts=model.counts[a], model_g_paper=conv(model.counts[a], eq4.PAPER),
+            model_g_atmega=conv(model.counts[a], eq4.ATMEGA), model_reading_g=model.reading_g[a],
+        )
+        if band is not None:
+            ar.band_lo_counts, ar.band_hi_counts = band.lo[a], band.hi[a]
+            ar.band_lo_g_paper, ar.band_hi_g_paper = conv(band.lo[a], eq4.PAPER), conv(band.hi[a], eq4.PAPER)
+            ar.band_lo_g_atmega, ar.band_hi_g_atmega = conv(band.lo[a], eq4.ATMEGA), conv(band.hi[a], eq4.ATMEGA)
+            ar.in_band = bool(band.lo[a] <= cs.mean <= band.hi[a])
+        results.append(ar)
+    supply_est = None
+    if len(axes) == 3:
+        direction = [model.specific_force[a] / model.g_local for a in axes]
+        sys_s = {}
+        for corner in (f"{_family(st.preset)}_min", f"{_family(st.preset)}_max"):
+            if corner in scenario.names("Accelerometer"):
+                cv = scenario.accelerometer_values(corner)
+                sys_s[f"sensitivity of {corner}"] = [cv[f"sensitivity_{a}"] for a in axes]
+        supply_est = estimate_supply(means, sems, st.vref, st.adc_bits, model.g_local,
+                                     values["sensitivity_nominal"], values["supply_reference"], direction, sys_s)
+    return GroupResult(
+        orientation=name, orientation_source=source, n_rows=len(rows), first_line=rows[0].line, axes=results,
+        magnitude_g_paper=eq4.magnitude([r.g_paper_mean for r in results]),
+        magnitude_g_atmega=eq4.magnitude([r.g_atmega_mean for r in results]),
+        g_local=model.g_local, supply=supply_est, band=band,
+    )

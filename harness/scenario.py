@@ -1,0 +1,136 @@
+"""A named bench run: presets + orientation + supply + seed -> the bench's arguments.
+
+`simulate`, `paper` and `compare` all run the three-FMU bench the same way:
+an accelerometer preset with the supply and seed set, a gravity preset turned
+to a named orientation, an ADC preset.  This module checks those choices
+(an unknown name is a UserError listing the known ones) and calls
+`harness.bench.simulate`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Optional
+
+import numpy as np
+
+from fmu_src.accelerometer.definition import ACCELEROMETER
+from fmu_src.adc.definition import ADC
+from .errors import UserError
+
+ACCEL_DEFAULTS = {v.name: v.start for v in ACCELEROMETER.variables if v.causality == "parameter"}
+ADC_DEFAULTS = {v.name: v.start for v in ADC.variables if v.causality == "parameter"}
+AXES = ("x", "y", "z")
+MAX_STEPS = 10_000_000  # about ten minutes of bench at ~60 us a step
+
+
+def _presets():
+    from . import presets
+
+    return presets
+
+
+def load(name: str, component: str):
+    """A preset that must belong to `component` (Accelerometer, GravitySource, ArduinoADC)."""
+    p = _presets().load(name)
+    if p.component != component:
+        known = [n for n in _presets().names() if _presets().load(n).component == component]
+        raise UserError(f"preset {name!r} is a {p.component} preset; expected a {component} preset: {', '.join(known)}")
+    return p
+
+
+def names(component: str) -> list[str]:
+    """The presets of one component, in the presets module's order."""
+    pm = _presets()
+    return [n for n in pm.names() if pm.load(n).component == component]
+
+
+def default_adc() -> str:
+    """The ADC preset (the Arduino UNO's): the first ArduinoADC preset."""
+    found = names("ArduinoADC")
+    if not found:
+        raise UserError("no ArduinoADC preset found in ssp/parameters/")
+    return found[0]
+
+
+def accelerometer_values(name: str) -> dict:
+    """Every Accelerometer parameter: the definition's defaults with the preset on top."""
+    return {**ACCEL_DEFAULTS, **load(name, "Accelerometer").values}
+
+
+def orientation_angles(name: str) -> dict:
+    """roll, pitch, yaw (deg) of a named orientation (UserError listing the known ones)."""
+    from . import orientations
+
+    return dict(orientations.angles(name))
+
+
+def orientation_names() -> list[str]:
+    from . import orientations
+
+    return list(orientations.NAMES)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    accelerometer: str = "ADXL335_typical"
+    gravity: str = "Kyiv"
+    orientation: str = "z-up"
+    supply: float = 3.0
+    adc: Optional[str] = None  # None: the ADC preset
+    duration: float = 10.0
+    rate: float = 100.0
+    seed: int = 1
+    native: bool = False
+    accelerometer_overrides: dict = field(default_factory=dict)
+    adc_overrides: dict = field(default_factory=dict)  # e.g. bits, vref from a log
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration * self.rate))
+
+    def with_(self, **kw) -> "Scenario":
+        return replace(self, **kw)
+
+    def check(self) -> None:
+        """Values a user typed: each must be in range, the names must exist."""
+        if not (math.isfinite(self.supply) and 1.0 <= self.supply <= 6.0):
+            raise UserError(f"supply = {self.supply!r} V: expected 1.0..6.0 V (the ADXL335 runs on 1.8..3.6 V)")
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise UserError(f"duration = {self.duration!r} s: expected a positive number of seconds")
+        if not (math.isfinite(self.rate) and 0 < self.rate <= 1e6):
+            raise UserError(f"rate = {self.rate!r} Hz: expected 0 < rate <= 1e6")
+        if self.steps < 1:
+            raise UserError(f"duration {self.duration} s at {self.rate} Hz is less than one step")
+        if self.steps > MAX_STEPS:
+            raise UserError(f"duration {self.duration} s at {self.rate} Hz is {self.steps} steps; expected at most {MAX_STEPS}")
+        if not 0 <= int(self.seed) <= 2147483646:
+            raise UserError(f"seed = {self.seed!r}: expected an integer 0..2147483646 (the ADC takes seed + 1)")
+        load(self.accelerometer, "Accelerometer")
+        load(self.gravity, "GravitySource")
+        load(self.adc or default_adc(), "ArduinoADC")
+        orientation_angles(self.orientation)
+
+    def arguments(self) -> dict:
+        """The keyword arguments of harness.bench.simulate."""
+        acc = {**load(self.accelerometer, "Accelerometer").values, **self.accelerometer_overrides,
+               "supply_voltage": float(self.supply), "seed": int(self.seed)}
+        grav = {**load(self.gravity, "GravitySource").values, **orientation_angles(self.orientation)}
+        # the ADC's generator is seeded apart from the accelerometer's (the defaults 1 and 2)
+        adc = {**load(self.adc or default_adc(), "ArduinoADC").values, **self.adc_overrides, "seed": int(self.seed) + 1}
+        return {"accelerometer": acc, "gravity": grav, "adc": adc, "duration": float(self.duration),
+                "rate": float(self.rate), "native": self.native}
+
+
+def run(s: Scenario, progress: bool = False) -> dict[str, np.ndarray]:
+    """Check the scenario and run the bench: every series by name, time first."""
+    from . import bench
+
+    s.check()
+    return bench.simulate(**s.arguments(), progress=progress)
+
+
+def adc_settings(s: Scenario) -> tuple[int, float]:
+    """(bits, vref) the scenario's ADC uses."""
+    v = {**ADC_DEFAULTS, **load(s.adc or default_adc(), "ArduinoADC").values, **s.adc_overrides}
+    return int(v["bits"]), float(v["vref"])

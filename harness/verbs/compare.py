@@ -1,0 +1,117 @@
+"""`compare LOG`: a logged session against the model."""
+from __future__ import annotations
+
+import json
+import sys
+
+from .. import compare as cmp
+from ..errors import FAILED, OK
+from ..summary import format_table
+
+NAME = "compare"
+HELP = "a logged session against the model: Table-1 style in counts and in g, tolerance band, supply estimate"
+EPILOG = """\
+examples:
+  python -m harness compare harness/data/paper_reported.csv
+      the paper's own reading (X 328, Y 327, Z 406) against the ADXL335 model
+  python -m harness compare my.csv --supply 3.3 --orientation z-up
+      override what the log's metadata says
+  python -m harness compare my.csv --json --check
+      one JSON object on stdout; exit 1 when a mean lies outside the band
+
+The model runs for the log's orientation (metadata `orientation`, or the
+`orientation` column: one comparison per orientation), supply (`supply`) and
+ADC (`adc_bits`, `vref`); options override the metadata.  Measured counts are
+converted to g with eq. 4 both ways: V = c Vref/(2^N - 1) (the paper) and
+V = c Vref/2^N (the ATmega328P datasheet).  The supply estimate solves
+|a(Vs)| = g_local/g_n under the ratiometric model (zero g at Vs/2, sensitivity
+S Vs/Vs_ref); its uncertainty comes from each mean's scatter and the 1/sqrt(12)
+LSB quantisation.  Bad lines are listed with their line numbers and skipped.
+"""
+
+
+def add_arguments(p) -> None:
+    p.add_argument("log", metavar="LOG", help="the log file (MODEL.md log format)")
+    p.add_argument("--preset", help="Accelerometer preset (default: from the log's device, else ADXL335_typical)")
+    p.add_argument("--gravity", default="Kyiv", help="gravity preset (default Kyiv)")
+    p.add_argument("--orientation", help="orientation name (default: the log's)")
+    p.add_argument("--supply", type=float, help="accelerometer supply in V (default: the log's, else 3.0)")
+    p.add_argument("--adc-bits", type=int, help="ADC resolution (default: the log's, else 10)")
+    p.add_argument("--vref", type=float, help="ADC reference in V (default: the log's, else 5.0)")
+    p.add_argument("--band", default="corners", help=f"tolerance band: {', '.join(cmp.band_names())} (default corners)")
+    p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per model run (default 2)")
+    p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
+    p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
+    p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    p.add_argument("--check", action="store_true", help="exit 1 when a measured mean lies outside the band")
+
+
+def _f(x, fmt="{:.4f}") -> str:
+    return "-" if x is None else fmt.format(x)
+
+
+def render(c: cmp.Comparison) -> str:
+    st = c.settings
+    out = [f"log: {c.log}  ({c.rows} rows, {len(c.problems)} skipped)"]
+    for p in c.problems:
+        out.append(f"  skipped line {p['line']}: {p['reason']}: {p['detail'] or p['text']}")
+    src = st.sources
+    out.append(
+        f"model {st.preset} [{src['preset']}], gravity {st.gravity}; supply {st.supply:g} V [{src['supply']}], "
+        f"ADC {st.adc_bits} bits [{src['adc_bits']}], vref {st.vref:g} V [{src['vref']}]; "
+        f"eq. 4 sensitivity {st.sensitivity:.4g} V/g"
+    )
+    for g in c.groups:
+        out.append("")
+        out.append(f"orientation {g.orientation} [{g.orientation_source}], {g.n_rows} rows from line {g.first_line}; "
+                   f"g_local {g.g_local:.5f} m/s^2 = {g.g_local / cmp.G_N:.5f} g")
+        out.append("counts:")
+        out.append(format_table(
+            ["axis", "n", "mean", "std", "model", "band lo", "band hi", "in band"],
+            [[a.axis, a.n, _f(a.counts_mean, "{:.2f}"), _f(a.counts_std, "{:.2f}"), _f(a.model_counts, "{:.2f}"),
+              _f(a.band_lo_counts, "{:.2f}"), _f(a.band_hi_counts, "{:.2f}"),
+              "-" if a.in_band is None else ("yes" if a.in_band else "NO")] for a in g.axes]))
+        out.append("g (eq. 4: 2^N - 1 | ATmega: 2^N):")
+        out.append(format_table(
+            ["axis", "mean", "std", "mean 2^N", "std 2^N", "model", "model 2^N", "FMU a_out", "band (2^N - 1)"],
+            [[a.axis, _f(a.g_paper_mean), _f(a.g_paper_std), _f(a.g_atmega_mean), _f(a.g_atmega_std),
+              _f(a.model_g_paper), _f(a.model_g_atmega), _f(a.model_reading_g),
+              "-" if a.band_lo_g_paper is None else f"{a.band_lo_g_paper:.3f}..{a.band_hi_g_paper:.3f}"] for a in g.axes]))
+        out.append(f"|reading| = {g.magnitude_g_paper:.4f} g (2^N - 1), {g.magnitude_g_atmega:.4f} g (2^N); "
+                   f"local gravity {g.g_local / cmp.G_N:.4f} g")
+        if g.band is None:
+            out.append("band: none for this device (no datasheet corner presets)")
+        else:
+            out.append(f"band: {g.band.description}")
+        se = g.supply
+        if se is not None:
+            if se.value is None:
+                out.append(f"supply estimate: {se.note}")
+            else:
+                unc = f" +/- {se.uncertainty:.3f}" if se.uncertainty is not None else ""
+                other = [r for r in se.roots if abs(r - se.value) > 1e-9]
+                out.append(f"supply that makes |reading| = local gravity (ratiometric): {se.value:.3f}{unc} V (1 sigma: "
+                           "count scatter and quantisation)" + (f"; the other root, {other[0]:.3f} V, points away from gravity" if other else ""))
+                for label, v in se.systematic.items():
+                    out.append(f"  with the {label}: {v:.3f} V")
+    flag = c.all_in_band()
+    if flag is not None:
+        out.append("")
+        out.append("every measured mean lies in the band" if flag else "some measured means lie OUTSIDE the band")
+    return "\n".join(out)
+
+
+def run(args) -> int:
+    c = cmp.compare(
+        args.log, preset=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
+        adc_bits=args.adc_bits, vref=args.vref, band=args.band, duration=args.duration, rate=args.rate,
+        seed=args.seed, native=args.native,
+    )
+    if args.json:
+        print(json.dumps({"ok": True, **c.as_dict(), "all_in_band": c.all_in_band()}))
+    else:
+        print(render(c))
+    if args.check and c.all_in_band() is False:
+        print("check failed: a measured mean lies outside the band", file=sys.stderr)
+        return FAILED
+    return OK
