@@ -1,0 +1,124 @@
+"""Helpers shared by the native-FMU tests: the vector module, FMU variants, raw FMI calls."""
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+from typing import Iterable
+
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD = ROOT / "build"
+MODELS = ("Accelerometer", "GravitySource", "ArduinoADC")
+
+
+def load_tool(path: Path, name: str):
+    """A module from a file whose name is no identifier (tools/build_steps/30_native.py)."""
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def vectors():
+    return load_tool(ROOT / "tools" / "make_vectors.py", "make_vectors")
+
+
+def native_step():
+    return load_tool(ROOT / "tools" / "build_steps" / "30_native.py", "native_build_step")
+
+
+def pythonfmu(model: str) -> Path:
+    path = BUILD / f"{model}.fmu"
+    assert path.exists(), f"{path} is missing: run `python3 build.py build`"
+    return path
+
+
+def native(model: str) -> Path:
+    path = BUILD / "native" / f"{model}.fmu"
+    assert path.exists(), f"{path} is missing: run `python3 build.py build`"
+    return path
+
+
+def all_vector_ids() -> list[tuple[str, str]]:
+    mv = vectors()
+    return [(m, s) for m in MODELS for s in mv.scenario_names(m)]
+
+
+def with_binary(fmu: Path, binary: Path, dest: Path) -> Path:
+    """A copy of `fmu` whose Linux binary is `binary`."""
+    ident = fmu.stem
+    with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            if item.filename == f"binaries/linux64/{ident}.so":
+                zout.write(binary, item.filename)
+            else:
+                zout.writestr(item, zin.read(item))
+    return dest
+
+
+def compile_variant(model: str, dest: Path, flags: Iterable[str], model_c: Path | None = None) -> Path:
+    """The native FMU of `model` rebuilt with extra gcc flags (and optionally another model.c)."""
+    step = native_step()
+    package = step.native_models()[model]
+    gen = BUILD / "native" / "gen" / model
+    src = ROOT / "fmu_src" / package / "model.c"
+    cmd = [
+        "gcc", "-shared", "-fPIC", "-O2", *flags, f"-I{gen}", f"-I{ROOT / 'fmu_src' / 'common'}",
+        f"-I{step.fmi_headers()}", str(ROOT / "fmu_src" / "common" / "fmi2.c"), str(model_c or src),
+        "-o", str(dest / f"{model}.so"), "-lm",
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return with_binary(native(model), dest / f"{model}.so", dest / f"{model}.fmu")
+
+
+class Raw:
+    """One FMU instance driven call by call (also before initialisation), with its log.
+
+    `call(name, *args)` returns (ok, result, messages logged during the call).
+    """
+
+    def __init__(self, path: Path, name: str = "raw", guid: str | None = None) -> None:
+        from harness.fmu import _unzipped
+
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages: list[str] = []
+        self.slave = FMU2Slave(
+            guid=guid or self.md.guid,
+            unzipDirectory=_unzipped(str(Path(path).resolve())),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self.callbacks.freeMemory = defaultCallbacks.freeMemory
+        self.slave.instantiate(callbacks=self.callbacks)
+
+    def _log(self, env, instance, status, category, message) -> None:
+        self.messages.append(message.decode("utf-8", "replace") if message else "")
+
+    def call(self, name: str, *args):
+        before = len(self.messages)
+        try:
+            result = getattr(self.slave, name)(*args)
+            ok = True
+        except Exception:  # fmpy raises on fmi2Error and worse
+            result, ok = None, False
+        return ok, result, self.messages[before:]
+
+    def free(self) -> None:
+        self.slave.freeInstance()
+
+
+def have(tool: str) -> bool:
+    return shutil.which(tool) is not None
