@@ -1,0 +1,339 @@
+"""The Kyiv bench: GravitySource -> Accelerometer -> ArduinoADC, run three ways.
+
+`simulate` chains the three FMUs in Python through harness.fmu.Instance; the
+SSP (build/KyivBench.ssp) runs in fmpy (`run_ssp_fmpy`) and in libcosim
+(`run_ssp_libcosim`).  The connections come from ssp/SystemStructure.ssd in
+every case, so the Python chain and the SSP cannot disagree about the wiring.
+
+Every runner returns a dict of numpy arrays: "time" (s) and every output of
+the three FMUs under its own variable name, which is unique across the chain:
+gravity `ax`, `ay`, `az`, `g_local` (m/s^2); accelerometer `ax_out`.. (g) and
+`vx_out`.. (V); ADC `x_counts`, `y_counts`, `z_counts` (integers).
+
+Timing.  `simulate` samples the chain at t_k = k / rate, k = 0 .. N-1,
+N = round(duration * rate): k = 0 is the initial point (each FMU initialised
+on its upstream neighbour's initial outputs, so the filter starts settled),
+then every step takes all three FMUs from t to t + h with their inputs held
+at their values at t, and the outputs at t + h are passed down the chain
+before they are read (the ADC converts the voltage of the same instant).
+The SSP engines are Jacobi masters (fmpy: inputs from the previous
+communication point, all connectors starting at 0; libcosim the same after
+its initialisation), so their ADC sees the accelerometer one step late and
+their first few samples are a start-up transient; they return the samples
+at the ends of steps 1 .. N (t = h .. N h).  With the same seeds every
+sample after the transient carries the same random numbers in all three.
+"""
+from __future__ import annotations
+
+import io
+import math
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Optional, Union
+
+import numpy as np
+
+from . import presets, ssp_pack
+from .errors import UserError
+from .fmu import FmuError, Instance, fmu_path
+
+Values = Union[None, str, Mapping[str, object], presets.Preset]
+
+# component name in the SSD -> FMU model identifier
+COMPONENTS = {"gravity": "GravitySource", "accelerometer": "Accelerometer", "adc": "ArduinoADC"}
+SSP = Path(__file__).resolve().parent.parent / "build" / "KyivBench.ssp"
+
+
+def resolve(values: Values, component: str) -> dict:
+    """Start values from a dict, a Preset, a preset name or None (nothing set)."""
+    if values is None:
+        return {}
+    if isinstance(values, str):
+        values = presets.load(values)
+    if isinstance(values, presets.Preset):
+        if values.component not in (None, component):
+            known = ", ".join(presets.for_component(component))
+            raise UserError(f"preset {values.name!r} is for the {values.component}, not the {component} (its presets: {known})")
+        return dict(values.values)
+    if isinstance(values, Mapping):
+        return dict(values)
+    raise UserError(f"{component}: expected a dict of start values or a preset name, got {type(values).__name__}")
+
+
+def _steps(duration: float, rate: float) -> int:
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+        raise UserError(f"rate = {rate!r} Hz: expected a positive finite number")
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise UserError(f"duration = {duration!r} s: expected a positive finite number")
+    n = int(round(duration * rate))
+    if n < 1:
+        raise UserError(f"duration {duration} s at {rate} Hz is less than one sample")
+    return n
+
+
+# -- the chain in Python -------------------------------------------------------------
+@dataclass
+class _Node:
+    name: str
+    inst: Instance
+    real_out: list[str]
+    int_out: list[str]
+    in_vrs: list[int] = field(default_factory=list)
+    in_src: list[tuple[str, int]] = field(default_factory=list)  # (upstream node, index in its real outputs)
+
+
+def _chain_order() -> list[str]:
+    """The SSD's components, each after those that feed it."""
+    comps = list(ssp_pack.components())
+    feeds = {c: {s for s, _, e, _ in ssp_pack.connections() if e == c} for c in comps}
+    order: list[str] = []
+    while len(order) < len(comps):
+        ready = [c for c in comps if c not in order and feeds[c] <= set(order)]
+        if not ready:
+            raise RuntimeError("ssp/SystemStructure.ssd has a loop: the bench must be a chain")
+        order.extend(ready)
+    return order
+
+
+def simulate(
+    accelerometer: Values,
+    gravity: Values,
+    adc: Values,
+    duration: float,
+    rate: float,
+    native: bool = False,
+    progress: bool = False,
+    accelerometer_fmu: Optional[Union[str, Path]] = None,
+) -> dict[str, np.ndarray]:
+    """Run the bench for `duration` s sampled at `rate` Hz (step 1/rate): every output by name, and "time".
+
+    Each values argument holds start values by variable name (parameters and
+    unconnected inputs such as supply_voltage), a Preset or a preset name.
+    `native` takes the FMUs from build/native/; `accelerometer_fmu` replaces
+    the accelerometer's FMU by another file.
+    """
+    n = _steps(duration, rate)
+    h = 1.0 / rate
+    starts = {
+        "gravity": resolve(gravity, "GravitySource"),
+        "accelerometer": resolve(accelerometer, "Accelerometer"),
+        "adc": resolve(adc, "ArduinoADC"),
+    }
+    conns = ssp_pack.connections()
+    for s, sc, e, ec in conns:
+        if ec in starts[e]:
+            raise UserError(f"{e}: {ec} is connected to {s}.{sc}; it cannot be given a start value")
+    nodes: dict[str, _Node] = {}
+    try:
+        for name in _chain_order():
+            ident = COMPONENTS[name]
+            path = Path(accelerometer_fmu) if (name == "accelerometer" and accelerometer_fmu) else fmu_path(ident, native)
+            start = dict(starts[name])
+            feeds = [(s, sc, ec) for s, sc, e, ec in conns if e == name]
+            for s, sc, ec in feeds:  # initialised on the upstream outputs: the chain starts settled
+                start[ec] = nodes[s].inst.get(sc)[0]
+            try:
+                inst = Instance(path, name, start=start)
+            except KeyError as e:
+                raise UserError(f"{name}: {e.args[0]}") from None
+            except FmuError as e:
+                raise UserError(f"{name} ({path.name}): {e}") from None
+            outs = [v for v in inst.md.modelVariables if v.causality == "output"]
+            node = _Node(name, inst, [v.name for v in outs if v.type == "Real"], [v.name for v in outs if v.type == "Integer"])
+            for s, sc, ec in feeds:
+                node.in_vrs.append(inst.vr(ec))
+                node.in_src.append((s, nodes[s].real_out.index(sc)))
+            nodes[name] = node
+        return _run(list(nodes.values()), n, h, progress)
+    finally:
+        for node in reversed(list(nodes.values())):
+            node.inst.close()
+
+
+def _run(chain: list[_Node], n: int, h: float, progress: bool) -> dict[str, np.ndarray]:
+    names = [(nd, nd.real_out, nd.int_out) for nd in chain]
+    if len({x for _, r, i in names for x in (*r, *i)} | {"time"}) != 1 + sum(len(r) + len(i) for _, r, i in names):
+        raise RuntimeError("two FMUs of the bench have an output of the same name")
+    calls = []
+    for nd in chain:
+        raw = nd.inst.raw
+        calls.append((
+            nd,
+            raw.setReal,
+            [nd.inst.vr(x) for x in nd.real_out],
+            [nd.inst.vr(x) for x in nd.int_out],
+        ))
+    rows: dict[str, list] = {nd.name: [] for nd in chain}
+    latest: dict[str, list] = {}
+    for nd, _, rv, iv in calls:  # the initial point
+        latest[nd.name] = nd.inst.raw.getReal(rv) if rv else []
+        rows[nd.name].append(list(latest[nd.name]) + (list(nd.inst.raw.getInteger(iv)) if iv else []))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, unit="sample", desc="bench", initial=1)
+    k = 1
+    try:
+        for k in range(1, n):
+            for nd in chain:
+                nd.inst.step(h)
+            for nd, set_real, rv, iv in calls:
+                raw = nd.inst.raw
+                if nd.in_vrs:
+                    set_real(nd.in_vrs, [latest[s][i] for s, i in nd.in_src])
+                r = raw.getReal(rv) if rv else []
+                latest[nd.name] = r
+                rows[nd.name].append(list(r) + (list(raw.getInteger(iv)) if iv else []))
+            if bar is not None and k % 1000 == 0:
+                bar.update(1000)
+    except FmuError as e:
+        raise UserError(f"the bench stopped at t = {k * h:g} s: {e}") from None
+    except Exception as e:  # fmpy's own exception for a failed get/set: add what the FMUs logged
+        logged = "; ".join(m for nd in chain for m in nd.inst.messages[-3:])
+        raise UserError(f"the bench stopped at t = {k * h:g} s: {e} ({logged or 'nothing logged'})") from None
+    finally:
+        if bar is not None:
+            bar.update(n - bar.n)
+            bar.close()
+    out: dict[str, np.ndarray] = {"time": np.arange(n) * h}
+    for nd in chain:
+        table = np.array(rows[nd.name], dtype=float)
+        for j, name in enumerate(nd.real_out):
+            out[name] = table[:, j].copy()
+        for j, name in enumerate(nd.int_out):
+            out[name] = table[:, len(nd.real_out) + j].astype(np.int64)
+    return out
+
+
+# -- the SSP in real engines ---------------------------------------------------------
+def _ssp_components(ssp_path: Path) -> dict[str, dict]:
+    with zipfile.ZipFile(ssp_path) as z:
+        return ssp_pack.components(io.BytesIO(z.read("SystemStructure.ssd")))
+
+
+def bound_values(ssp_path: Path) -> dict[str, dict]:
+    """Component -> the start values its ParameterBindings set (in order; later files win)."""
+    out = {}
+    with zipfile.ZipFile(ssp_path) as z:
+        for name, c in ssp_pack.components(io.BytesIO(z.read("SystemStructure.ssd"))).items():
+            values: dict = {}
+            for source in c["bindings"]:
+                values.update(presets.parse(z.read(source), f"{Path(ssp_path).name}:{source}").values)
+            out[name] = values
+    return out
+
+
+def _overrides(ssp_path: Path, parameter_sets: Optional[Mapping[str, Values]]) -> dict[str, dict]:
+    comps = _ssp_components(ssp_path)
+    out = {}
+    for name, values in (parameter_sets or {}).items():
+        if name not in comps:
+            raise UserError(f"{Path(ssp_path).name} has no component {name!r}; its components: {', '.join(comps)}")
+        out[name] = resolve(values, Path(comps[name]["source"]).stem)
+    return out
+
+
+def _outputs_dict(comps: dict[str, dict]) -> list[tuple[str, str, str]]:
+    """(component, connector, type) of every output connector."""
+    return [(c, k, typ) for c, d in comps.items() for k, (kind, typ) in d["connectors"].items() if kind == "output"]
+
+
+def run_ssp_fmpy(
+    ssp_path: Union[str, Path] = SSP,
+    parameter_sets: Optional[Mapping[str, Values]] = None,
+    stop_time: float = 60.0,
+    step: float = 0.01,
+) -> dict[str, np.ndarray]:
+    """The SSP in fmpy's simulate_ssp: the SSD's bindings, then `parameter_sets` (component -> values) on top.
+
+    fmpy reads parameter bindings but does not apply them, so they are passed
+    as its `parameter_set`.  Samples at t = h .. N h (see the module doc).
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    ssp_path = Path(ssp_path)
+    n = _steps(stop_time, 1.0 / step)
+    values = bound_values(ssp_path)
+    for name, v in _overrides(ssp_path, parameter_sets).items():
+        values.setdefault(name, {}).update(v)
+    ps = ParameterSet(name="harness.bench")
+    for comp, vals in values.items():
+        for k, v in vals.items():
+            ps.parameters.append(Parameter(name=f"{comp}.{k}", value=v))  # typed: fmpy's Boolean test is value != 0
+    try:
+        rows = simulate_ssp(str(ssp_path), stop_time=stop_time, step_size=step, parameter_set=ps)
+    except KeyError as e:
+        raise UserError(f"{ssp_path.name}: a parameter names no variable of its FMU: {e}") from None
+    rows = rows[:n]  # fmpy steps while time < stop_time with a float sum: sometimes once more
+    out: dict[str, np.ndarray] = {"time": np.asarray(rows["time"], dtype=float) + step}
+    for comp, conn, typ in _outputs_dict(_ssp_components(ssp_path)):
+        col = np.asarray(rows[f"{comp}.{conn}"])
+        out[conn] = col.astype(np.int64) if typ == "Integer" else col.astype(float)
+    return out
+
+
+def run_ssp_libcosim(
+    ssp_path: Union[str, Path] = SSP,
+    parameter_sets: Optional[Mapping[str, Values]] = None,
+    stop_time: float = 60.0,
+    step: float = 0.01,
+) -> dict[str, np.ndarray]:
+    """The SSP in libcosim (libcosimpy), which applies the SSD's .ssv bindings itself;
+    `parameter_sets` (component -> values) are set as initial values on top.
+    Samples at t = h .. N h (see the module doc)."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy._internal import get_last_error_message
+
+    ssp_path = Path(ssp_path)
+    n = _steps(stop_time, 1.0 / step)
+    step_ns = int(round(step * 1e9))
+    overrides = _overrides(ssp_path, parameter_sets)
+    log_output_level(CosimLogLevel.ERROR)
+    try:
+        ex = CosimExecution.from_ssp_file(str(ssp_path.resolve()), step_size=step_ns)
+    except AssertionError:
+        raise UserError(f"libcosim could not load {ssp_path}: {get_last_error_message()}") from None
+    index = {}
+    variables = {}
+    for name in _ssp_components(ssp_path):
+        i = ex.slave_index_from_instance_name(name)
+        index[name] = i
+        variables[name] = {v.name.decode(): v for v in ex.slave_variables(i)}
+    setters = {
+        CosimVariableType.REAL.value: (ex.real_initial_value, float),
+        CosimVariableType.INTEGER.value: (ex.integer_initial_value, int),
+        CosimVariableType.BOOLEAN.value: (ex.boolean_initial_value, bool),
+    }
+    for name, vals in overrides.items():
+        for k, v in vals.items():
+            desc = variables[name].get(k)
+            if desc is None:
+                raise UserError(f"{name}: {ssp_path.name}'s FMU has no variable {k!r}")
+            fn, cast = setters[desc.type]
+            if not fn(index[name], desc.reference, cast(v)):
+                raise UserError(f"libcosim refused {name}.{k} = {v!r}: {get_last_error_message()}")
+    obs = CosimObserver.create_time_series()
+    ex.add_observer(obs)
+    outs = _outputs_dict(_ssp_components(ssp_path))
+    for comp, conn, typ in outs:
+        vt = CosimVariableType.INTEGER if typ == "Integer" else CosimVariableType.REAL
+        obs.start_time_series(index[comp], variables[comp][conn].reference, vt)
+    if not ex.simulate_until(n * step_ns):
+        raise UserError(f"libcosim stopped before t = {stop_time} s: {get_last_error_message()}")
+    out: dict[str, np.ndarray] = {}
+    for comp, conn, typ in outs:
+        read = obs.time_series_integer_samples if typ == "Integer" else obs.time_series_real_samples
+        # from step 1: libcosimpy's reader drops a sample when step 0 is in the window
+        t_ns, _steps_read, vals = read(index[comp], variables[comp][conn].reference, from_step=1, sample_count=n)
+        if len(vals) != n:
+            raise RuntimeError(f"libcosim returned {len(vals)} samples of {comp}.{conn}, expected {n}")
+        out.setdefault("time", np.asarray(t_ns, dtype=float) * 1e-9)
+        out[conn] = np.asarray(vals, dtype=np.int64 if typ == "Integer" else float)
+    del ex  # frees the FMU instances now, not at some later garbage collection
+    return out

@@ -1,0 +1,211 @@
+"""Presets: the SSP parameter sets in ssp/parameters/*.ssv, the one home of their numbers.
+
+This module is the only reader of .ssv files.  A preset file is an SSP 1.0
+ParameterSet whose name is the file's stem; each parameter is preceded by an
+XML comment that gives its source (datasheet table row, paper), and an
+annotation names the FMU it is for:
+
+    <ssv:Annotations>
+      <ssc:Annotation type="adxl-fmu.preset"><Preset component="Accelerometer"/></ssc:Annotation>
+    </ssv:Annotations>
+
+Values are in the units of the FMU's variables.  `names()` lists the presets,
+`load(name)` reads one; `parse(data, origin)` reads any .ssv text (the SSP
+runners use it for the files inside an .ssp).  `python -m harness.presets`
+rewrites docs/presets.md, the table of every preset number with its source.
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Union
+
+from .errors import UserError
+
+ROOT = Path(__file__).resolve().parent.parent
+PRESET_DIR = ROOT / "ssp" / "parameters"
+DOCS = ROOT / "docs" / "presets.md"
+
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+ANNOTATION_TYPE = "adxl-fmu.preset"
+COMPONENTS = ("Accelerometer", "GravitySource", "ArduinoADC")
+
+Value = Union[float, int, bool]
+
+
+@dataclass(frozen=True)
+class Preset:
+    """One parameter set: what it sets (variable name -> value) and where each number comes from."""
+
+    name: str
+    component: Optional[str]  # "Accelerometer", "GravitySource" or "ArduinoADC" (None: not annotated)
+    values: dict[str, Value]
+    sources: dict[str, str]
+    description: str = ""
+    types: dict[str, str] = field(default_factory=dict)  # variable name -> Real, Integer or Boolean
+    path: Optional[Path] = None
+
+
+def _bool(text: str, where: str) -> bool:
+    if text in ("true", "1"):
+        return True
+    if text in ("false", "0"):
+        return False
+    raise UserError(f"{where}: Boolean value {text!r} is not true, false, 1 or 0")
+
+
+def _value(kind: str, text: Optional[str], where: str) -> Value:
+    if text is None:
+        raise UserError(f"{where}: the {kind} element has no value attribute")
+    try:
+        if kind == "Real":
+            v = float(text)
+            if not math.isfinite(v):
+                raise ValueError("not finite")
+            return v
+        if kind == "Integer":
+            return int(text)
+    except ValueError as e:
+        raise UserError(f"{where}: {kind} value {text!r} is not valid ({e})") from None
+    return _bool(text.strip(), where)
+
+
+def parse(data: Union[bytes, str], origin: str) -> Preset:
+    """Read one .ssv document; `origin` names it in error messages (a path or 'x.ssp:resources/y.ssv')."""
+    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
+    try:
+        parser.feed(data)
+        root = parser.close()
+    except ET.ParseError as e:
+        raise UserError(f"{origin}: not well-formed XML: {e}") from None
+    if root.tag != f"{{{SSV}}}ParameterSet":
+        raise UserError(f"{origin}: the root element is {root.tag!r}, not ssv:ParameterSet")
+    name = root.get("name")
+    if not name:
+        raise UserError(f"{origin}: ssv:ParameterSet has no name")
+    params = root.find(f"{{{SSV}}}Parameters")
+    if params is None:
+        raise UserError(f"{origin}: ssv:ParameterSet has no ssv:Parameters")
+    values: dict[str, Value] = {}
+    sources: dict[str, str] = {}
+    types: dict[str, str] = {}
+    comment: Optional[str] = None
+    for el in params:
+        if el.tag is ET.Comment:
+            comment = " ".join((el.text or "").split())
+            continue
+        if el.tag != f"{{{SSV}}}Parameter":
+            continue
+        pname = el.get("name")
+        where = f"{origin}: parameter {pname!r}"
+        if not pname:
+            raise UserError(f"{origin}: an ssv:Parameter has no name")
+        if pname in values:
+            raise UserError(f"{where} is set twice")
+        typed = [c for c in el if c.tag is not ET.Comment]
+        if len(typed) != 1 or typed[0].tag not in (f"{{{SSV}}}Real", f"{{{SSV}}}Integer", f"{{{SSV}}}Boolean"):
+            raise UserError(f"{where}: expected one ssv:Real, ssv:Integer or ssv:Boolean child")
+        kind = typed[0].tag.split("}")[1]
+        values[pname] = _value(kind, typed[0].get("value"), where)
+        types[pname] = kind
+        if comment:
+            sources[pname] = comment
+        comment = None
+    component = None
+    for ann in root.iter(f"{{{SSC}}}Annotation"):
+        if ann.get("type") == ANNOTATION_TYPE:
+            for child in ann:
+                if child.tag == "Preset":
+                    component = child.get("component")
+    if component is not None and component not in COMPONENTS:
+        raise UserError(f"{origin}: component {component!r} is not one of {', '.join(COMPONENTS)}")
+    return Preset(name, component, values, sources, root.get("description", ""), types)
+
+
+def _files() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(PRESET_DIR.glob("*.ssv"))}
+
+
+def names() -> list[str]:
+    """Every preset, sorted by component (Accelerometer, GravitySource, ArduinoADC) then name."""
+    order = {c: i for i, c in enumerate(COMPONENTS)}
+    found = [load(n) for n in _files()]
+    return [p.name for p in sorted(found, key=lambda p: (order.get(p.component, len(order)), p.name))]
+
+
+def path(name: str) -> Path:
+    files = _files()
+    if name not in files:
+        raise UserError(f"unknown preset {name!r}; known presets: {', '.join(names())}")
+    return files[name]
+
+
+def load(name: str) -> Preset:
+    """The preset called `name` (UserError listing the known ones if there is none)."""
+    p = path(name)
+    preset = parse(p.read_bytes(), str(p.relative_to(ROOT)))
+    if preset.name != name:
+        raise UserError(f"{p}: the parameter set is named {preset.name!r}, the file {name!r}: they must agree")
+    if preset.component is None:
+        raise UserError(f"{p}: no '{ANNOTATION_TYPE}' annotation says which FMU the preset is for")
+    return Preset(preset.name, preset.component, preset.values, preset.sources, preset.description, preset.types, p)
+
+
+def for_component(component: str) -> list[str]:
+    """The presets of one FMU, in names() order."""
+    return [n for n in names() if load(n).component == component]
+
+
+# -- docs/presets.md ----------------------------------------------------------------
+def _fmt(v: Value) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.10g}"
+    return str(v)
+
+
+def render_docs() -> str:
+    """docs/presets.md: every preset number with its unit and source."""
+    from fmu_src.accelerometer.definition import ACCELEROMETER
+    from fmu_src.adc.definition import ADC
+    from fmu_src.gravity.definition import GRAVITY
+
+    defs = {d.name: d for d in (ACCELEROMETER, GRAVITY, ADC)}
+    out = [
+        "# Presets",
+        "",
+        "Generated by `python -m harness.presets` from `ssp/parameters/*.ssv`, the one home",
+        "of every preset's numbers (each .ssv gives each number's source in the XML comment",
+        "before it). Do not edit by hand; a test checks that this file is up to date.",
+        "",
+        "Values are in the unit of the FMU variable. A preset sets only the variables listed;",
+        "everything else keeps the FMU's default (for the Accelerometer: ADXL335 typical).",
+        "\"DS\" is the part's data sheet (ADXL335: Rev. B, Table 1, TA = 25 C, Vs = 3 V);",
+        "\"paper\" is Gurynenko (2023), the source paper of the model. Numbers marked ASSUMPTION",
+        "are not from a checked source.",
+        "",
+    ]
+    for name in names():
+        p = load(name)
+        d = defs[p.component]
+        out += [f"## {name} ({p.component})", "", p.description + ".", "", "| variable | value | unit | source |", "|---|---:|---|---|"]
+        for var, value in p.values.items():
+            unit = d.var(var).unit if var in d.names() else "?"
+            src = p.sources.get(var, "(none)").replace("|", "\\|")
+            out.append(f"| `{var}` | {_fmt(value)} | {unit or ''} | {src} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def write_docs() -> Path:
+    DOCS.parent.mkdir(exist_ok=True)
+    DOCS.write_text(render_docs())
+    return DOCS
+
+
+if __name__ == "__main__":
+    print(f"wrote {write_docs()}")
