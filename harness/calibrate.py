@@ -1,0 +1,553 @@
+"""Calibrate one device from static multi-position logs (MODEL.md `calibrate`).
+
+The model.  At rest, with the filter settled and no clipping, the Accelerometer
+(MODEL.md eqs. 1-9) puts out on axis i
+
+    V_i = Vs/2 + S_i (Vs/Vs_ref) (u_i + c_ij u_j + c_ik u_k + bias_i)
+
+with u the specific force in g (u = g_local/g_n times the unit vector of the
+orientation) and c_ij = misalignment_ij + cross_axis_ij: the two multiply the
+same input, so no measurement separates them and only their sum is fitted
+(PAPER.md).  The ATmega328P reads count = floor(V 2^N / Vref + noise); with
+noise of half a count or more (or averaging over many positions) the mean
+count is V 2^N/Vref - 1/2, so per axis the mean counts are linear in u:
+
+    counts_i = o_i + k_i u_i + m_ij u_j + m_ik u_k,   m_ij = k_i c_ij
+
+a linear least-squares problem per axis over the positions, with design rows
+(1, u_i, u_j, u_k).  The positions need +-x, +-y and +-z at least (six
+positions, four unknowns per axis: two degrees of freedom for the residual);
+more orientations give more.  Standard errors: s^2 (X^T X)^-1 with s^2 the
+residual variance RSS/(n - 4); derived quantities by the delta method.
+
+From (o, k, m) with one count = Vref/2^N:
+    zero-g level   V0_i = (o_i + 1/2) Vref / 2^N
+    sensitivity    S_i(Vs) = k_i Vref / 2^N            (V/g at the logged supply)
+    coupling       c_ij = m_ij / k_i
+    bias           bias_i = (V0_i - Vs/2) / S_i(Vs)    (g, relative to the logged supply Vs)
+and, under the ratiometric model (zero-g level = Vs/2), the supply that each
+axis's zero-g level implies, Vs = 2 V0_i.
+
+The written .ssv is the base preset with sensitivity_i = S_i(Vs) Vs_ref/Vs,
+bias_i, cross_axis_ij = c_ij, misalignment_ij = 0 and nonlinearity_i = 0 (the
+fit is linear), so the Accelerometer FMU re-simulated at the logged supply
+puts out exactly the fitted zero-g levels, sensitivities and couplings.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+from xml.sax.saxutils import escape, quoteattr
+
+import numpy as np
+
+from fmu_src.accelerometer.definition import ACCELEROMETER
+from fmu_src.gravity.model import normal_gravity, specific_force
+
+from . import logfile, scenario
+from .errors import UserError
+
+G_N = 9.80665
+AXES = ("x", "y", "z")
+COUPLING_NOTE = ("coupling c_ij = misalignment_ij + cross_axis_ij: both multiply the same input u_j, so only "
+                 "their sum is identifiable; the .ssv carries it as cross_axis_ij with misalignment_ij = 0")
+# the six positions the fit needs: name -> (axis index, sign of the specific force on it)
+REQUIRED = {f"{a}-{w}": (AXES.index(a), 1.0 if w == "up" else -1.0) for a in AXES for w in ("up", "down")}
+ALIGNED_COS = math.cos(math.radians(10.0))  # a position counts as +-axis within 10 degrees
+MAGNITUDE_TOLERANCE = 0.3  # g: how far a static position's magnitude may be from local gravity
+STATIC_STD_G = 0.05  # g: a within-position scatter above this suggests the board moved
+VERIFY_TOLERANCE = 0.5  # counts
+MIN_DOF = 2
+
+
+# -- positions -----------------------------------------------------------------
+@dataclass
+class Position:
+    """One static placement: a contiguous run of rows of one orientation in one log."""
+
+    log: str
+    orientation: str
+    source: str  # "orientation column", "log metadata" or "option"
+    first_line: int
+    last_line: int
+    rows: int
+    duration_s: float
+    direction: list  # unit vector of the specific force in the sensor frame
+    mean_counts: list  # x, y, z
+    std_counts: list
+    residual_counts: list = field(default_factory=list)  # per present axis (filled by the fit)
+    magnitude_g: Optional[float] = None  # with the fitted zero-g levels and the nominal sensitivity
+
+
+def direction(name: str) -> tuple[float, float, float]:
+    """The unit specific-force vector of a named orientation, from the GravitySource's own equations."""
+    from . import orientations
+
+    a = dict(orientations.angles(name))
+    return specific_force(1.0, float(a.get("roll", 0.0)), float(a.get("pitch", 0.0)))
+
+
+def _runs(rows: list, skip_s: float) -> list[list]:
+    """Contiguous runs of one orientation (a second placement in the same orientation is its own run),
+    each without its first `skip_s` seconds."""
+    runs: list[list] = []
+    for r in rows:
+        if runs and runs[-1][-1].orientation == r.orientation:
+            runs[-1].append(r)
+        else:
+            runs.append([r])
+    if skip_s > 0:
+        runs = [[r for r in run if r.t_s - run[0].t_s >= skip_s] for run in runs]
+    return [run for run in runs if run]
+
+
+def _meta_number(log: logfile.Log, key: str, kind, lo: float, hi: float, what: str):
+    raw = log.metadata.get(key)
+    if raw is None:
+        return None
+    try:
+        value = kind(raw.split()[0])
+    except (ValueError, IndexError):
+        value = None
+    if value is None or not (lo <= value <= hi):
+        raise UserError(f"{log.path}: metadata {key} = {raw!r}; expected {what} in {lo:g}..{hi:g}")
+    return value
+
+
+@dataclass
+class Settings:
+    """Where each number came from: option, log metadata or default."""
+
+    preset: str
+    gravity: str
+    latitude: float
+    height: float
+    g_local: float  # m/s^2
+    supply: float
+    adc_bits: int
+    vref: float
+    channels: int
+    sources: dict
+
+
+def _agreed(logs: list, key: str, kind, lo, hi, what) -> tuple[Optional[float], Optional[str]]:
+    """The value every log's metadata gives for `key` (they must agree), and which log said it."""
+    found = {}
+    for log in logs:
+        v = _meta_number(log, key, kind, lo, hi, what)
+        if v is not None:
+            found[str(log.path)] = v
+    values = set(found.values())
+    if len(values) > 1:
+        listing = ", ".join(f"{p}: {v}" for p, v in found.items())
+        raise UserError(f"the logs disagree on {key} ({listing}); calibrate one setup at a time or pass --{key.replace('_', '-')}")
+    return (values.pop(), "log metadata") if values else (None, None)
+
+
+def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=None, supply=None,
+                 adc_bits=None, vref=None) -> Settings:
+    """Each setting from the option, else the logs' metadata, else the default (Kyiv, 3 V, 10 bits, 5 V)."""
+    sources: dict[str, str] = {}
+
+    def pick(name, option, meta, default):
+        if option is not None:
+            sources[name] = "option"
+            return option
+        value, src = meta
+        if value is not None:
+            sources[name] = src
+            return value
+        sources[name] = "default"
+        return default
+
+    known = scenario.names("Accelerometer")
+    if preset is None:
+        for log in logs:
+            device = log.metadata.get("device", "").strip()
+            for cand in (f"{device}_typical", device):
+                if device and cand in known:
+                    preset = cand
+                    sources["preset"] = f"log metadata (device: {device})"
+                    break
+            if preset:
+                break
+    if preset is None:
+        preset, sources["preset"] = "ADXL335_typical", "default"
+    else:
+        sources.setdefault("preset", "option")
+    scenario.load(preset, "Accelerometer")
+    grav_meta = None
+    for log in logs:
+        g = log.metadata.get("gravity", "").strip()
+        if g:
+            grav_meta = g
+    gravity = pick("gravity", gravity, (grav_meta, "log metadata"), "Kyiv")
+    gvals = scenario.load(gravity, "GravitySource").values
+    from fmu_src.gravity.definition import GRAVITY
+
+    gdef = {v.name: v.start for v in GRAVITY.variables if v.causality == "parameter"}
+    gall = {**gdef, **gvals}
+    lat = pick("latitude", latitude, _agreed(logs, "latitude", float, -90.0, 90.0, "a latitude in degrees"),
+               float(gall["latitude"]))
+    h = pick("height", height, _agreed(logs, "height", float, -11000.0, 100000.0, "a height in metres"),
+             float(gall["height"]))
+    if sources["latitude"] == "default":
+        sources["latitude"] = f"gravity preset {gravity}"
+    if sources["height"] == "default":
+        sources["height"] = f"gravity preset {gravity}"
+    g_local = normal_gravity(lat, h, gall["gamma_equator"], gall["beta1"], gall["beta2"], gall["free_air_gradient"])
+    vs = pick("supply", supply, _agreed(logs, "supply", float, 1.0, 6.0, "a supply in volts"), 3.0)
+    bits = pick("adc_bits", adc_bits, _agreed(logs, "adc_bits", int, 1, 32, "an integer number of bits"), 10)
+    vr = pick("vref", vref, _agreed(logs, "vref", float, 0.1, 10.0, "a reference in volts"), 5.0)
+    channels = int(scenario.accelerometer_values(preset)["channels"])
+    return Settings(preset, gravity, float(lat), float(h), float(g_local), float(vs), int(bits), float(vr), channels, sources)
+
+
+def positions_from_logs(logs: list, orientation: Optional[str] = None, skip_s: float = 0.0) -> list[Position]:
+    """Every static position in the logs: the orientation column's runs, else the metadata's
+    orientation for the whole log, else `orientation` (the option, which overrides both)."""
+    out: list[Position] = []
+    for log in logs:
+        if not log.rows:
+            listed = "; ".join(str(p) for p in log.problems[:5]) or "no data lines after the header"
+            raise UserError(f"{log.path}: no valid rows ({len(log.problems)} bad lines: {listed})")
+        if orientation is not None:
+            rows = [logfile.Row(r.line, r.t_s, r.x, r.y, r.z, orientation) for r in log.rows]
+            source = "option"
+        elif any(r.orientation is not None for r in log.rows):
+            rows, source = log.rows, "orientation column"
+        elif log.metadata.get("orientation"):
+            o = log.metadata["orientation"].strip()
+            rows = [logfile.Row(r.line, r.t_s, r.x, r.y, r.z, o) for r in log.rows]
+            source = "log metadata"
+        else:
+            raise UserError(f"{log.path}: no orientation: add an 'orientation' column or a '# orientation: NAME' "
+                            "metadata line (or pass --orientation for a one-position log)")
+        for run in _runs(rows, skip_s):
+            try:
+                d = direction(run[0].orientation)
+            except UserError as e:
+                raise UserError(f"{log.path}, line {run[0].line}: {e}") from None
+            c = np.array([[r.x, r.y, r.z] for r in run], dtype=float)
+            std = c.std(axis=0, ddof=1) if len(run) > 1 else np.zeros(3)
+            out.append(Position(str(log.path), run[0].orientation, source, run[0].line, run[-1].line, len(run),
+                                float(run[-1].t_s - run[0].t_s), [float(v) for v in d],
+                                [float(v) for v in c.mean(axis=0)], [float(v) for v in std]))
+    return out
+
+
+def missing_orientations(positions: Sequence[Position]) -> list[str]:
+    """Which of x-up, x-down, .., z-down (+-g along each axis) no position points along (within 10 degrees)."""
+    missing = []
+    for name, (i, sign) in REQUIRED.items():
+        if not any(sign * p.direction[i] >= ALIGNED_COS for p in positions):
+            missing.append(name)
+    return missing
+
+
+# -- the fit --------------------------------------------------------------------------
+@dataclass
+class Estimate:
+    value: float
+    se: float
+
+    def as_dict(self) -> dict:
+        return {"value": self.value, "se": self.se}
+
+
+@dataclass
+class AxisFit:
+    axis: str
+    zero_g_counts: Estimate
+    zero_g_volts: Estimate
+    sensitivity_counts_per_g: Estimate
+    sensitivity_v_per_g: Estimate  # at the logged supply
+    sensitivity_at_reference: Estimate  # V/g at supply_reference (what the .ssv holds)
+    bias_g: Estimate  # relative to the logged supply
+    coupling: dict  # other axis -> Estimate (misalignment + cross-axis)
+    implied_supply: Estimate  # 2 V0 (ratiometric zero-g level)
+    residual_rms_counts: float
+    dof: int
+    covariance: list  # of (o, k, m_j, m_k), counts and counts/g
+
+
+@dataclass
+class Calibration:
+    settings: Settings
+    positions: list
+    axes: dict  # axis -> AxisFit
+    implied_supply: Optional[Estimate]  # mean of the axes' 2 V0
+    implied_supply_from_sensitivity: dict  # axis -> V, if the device had the nominal sensitivity
+    coupling_note: str = COUPLING_NOTE
+    warnings: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        return d
+
+
+def _est(value: float, var: float) -> Estimate:
+    return Estimate(float(value), float(math.sqrt(max(var, 0.0))))
+
+
+def fit_axis(axis: str, y: np.ndarray, u: np.ndarray, st: Settings, vs_ref: float) -> tuple[AxisFit, np.ndarray]:
+    """The least-squares fit of one axis: y (mean counts per position), u (n x 3, in g)."""
+    i = AXES.index(axis)
+    j, k = [m for m in range(3) if m != i]
+    X = np.column_stack([np.ones(len(y)), u[:, i], u[:, j], u[:, k]])
+    beta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    resid = y - X @ beta
+    dof = len(y) - X.shape[1]
+    s2 = float(resid @ resid) / dof
+    cov = s2 * np.linalg.inv(X.T @ X)
+    o, kk, mj, mk = (float(b) for b in beta)
+    lsb = st.vref / 2 ** st.adc_bits
+    # delta method: gradients of the derived quantities with respect to (o, k, m_j, m_k)
+    def var(grad) -> float:
+        g = np.asarray(grad, dtype=float)
+        return float(g @ cov @ g)
+
+    coupling = {}
+    for other, m, idx in ((AXES[j], mj, 2), (AXES[k], mk, 3)):
+        grad = [0.0, -m / kk**2, 0.0, 0.0]
+        grad[idx] = 1.0 / kk
+        coupling[other] = _est(m / kk, var(grad))
+    half_supply_counts = st.supply / 2.0 / lsb
+    bias = (o + 0.5 - half_supply_counts) / kk
+    fitted = AxisFit(
+        axis=axis,
+        zero_g_counts=_est(o, cov[0, 0]),
+        zero_g_volts=_est((o + 0.5) * lsb, cov[0, 0] * lsb**2),
+        sensitivity_counts_per_g=_est(kk, cov[1, 1]),
+        sensitivity_v_per_g=_est(kk * lsb, cov[1, 1] * lsb**2),
+        sensitivity_at_reference=_est(kk * lsb * vs_ref / st.supply, cov[1, 1] * (lsb * vs_ref / st.supply) ** 2),
+        bias_g=_est(bias, var([1.0 / kk, -bias / kk, 0.0, 0.0])),
+        coupling=coupling,
+        implied_supply=_est(2.0 * (o + 0.5) * lsb, cov[0, 0] * (2.0 * lsb) ** 2),
+        residual_rms_counts=float(math.sqrt(float(resid @ resid) / len(y))),
+        dof=dof,
+        covariance=cov.tolist(),
+    )
+    return fitted, resid
+
+
+def fit(positions: list, st: Settings, magnitude_tolerance: float = MAGNITUDE_TOLERANCE) -> Calibration:
+    """The per-axis least squares over the positions, with the checks that make it meaningful."""
+    missing = missing_orientations(positions)
+    if missing:
+        have = sorted({p.orientation for p in positions})
+        raise UserError(
+            f"too few orientations: calibration needs each axis up and down ({', '.join(REQUIRED)}, each within "
+            f"10 degrees); missing {', '.join(missing)}; the logs have {', '.join(have) or 'none'} "
+            f"({len(positions)} position(s)). Log the missing orientations too")
+    values = scenario.accelerometer_values(st.preset)
+    vs_ref = float(values["supply_reference"])
+    axes = AXES[: st.channels]
+    g_ratio = st.g_local / G_N
+    u = np.array([p.direction for p in positions], dtype=float) * g_ratio
+    counts = np.array([p.mean_counts for p in positions], dtype=float)
+    fits = {}
+    for a in axes:
+        f, resid = fit_axis(a, counts[:, AXES.index(a)], u, st, vs_ref)
+        fits[a] = f
+        for p, r in zip(positions, resid):
+            p.residual_counts.append(float(r))
+    warnings = []
+    lsb = st.vref / 2 ** st.adc_bits
+    k_nominal = float(values["sensitivity_nominal"]) * st.supply / vs_ref / lsb  # counts per g
+    if len(axes) == 3:
+        o = np.array([fits[a].zero_g_counts.value for a in axes])
+        for p, c in zip(positions, counts):
+            p.magnitude_g = float(np.linalg.norm((c - o) / k_nominal))
+        bad = [p for p in positions if abs(p.magnitude_g - g_ratio) > magnitude_tolerance]
+        if bad:
+            p = max(bad, key=lambda q: abs(q.magnitude_g - g_ratio))
+            raise UserError(
+                f"{p.log}, lines {p.first_line}-{p.last_line} ({p.orientation}): the static reading's magnitude is "
+                f"{p.magnitude_g:.3f} g (zero-g levels from the fit, nominal sensitivity "
+                f"{values['sensitivity_nominal']:g} V/g at supply {st.supply:g} V, ADC {st.adc_bits} bits, vref "
+                f"{st.vref:g} V); a device at rest reads {g_ratio:.4f} g here, allowed +-{magnitude_tolerance:g} g. "
+                "Check the log's supply, vref and adc_bits, that the board was at rest, and the orientation labels"
+                + (f" ({len(bad)} positions are off)" if len(bad) > 1 else ""))
+    else:
+        warnings.append(f"{st.channels}-axis device: the magnitude check needs three axes and is skipped")
+    for p in positions:
+        moving = [a for a in axes if p.std_counts[AXES.index(a)] / k_nominal > STATIC_STD_G]
+        if moving:
+            warnings.append(f"{p.log}, lines {p.first_line}-{p.last_line} ({p.orientation}): scatter on "
+                            f"{', '.join(moving)} above {STATIC_STD_G:g} g: was the board at rest?")
+    for a, f in fits.items():
+        if f.sensitivity_counts_per_g.value <= 0:
+            raise UserError(f"the {a} axis's fitted sensitivity is {f.sensitivity_v_per_g.value:.4g} V/g (not positive): "
+                            f"are the {a}-up and {a}-down positions swapped?")
+    mean_v0 = [fits[a].implied_supply for a in axes]
+    implied = Estimate(float(np.mean([e.value for e in mean_v0])),
+                       float(math.sqrt(sum(e.se**2 for e in mean_v0)) / len(mean_v0)))
+    from_sens = {a: float(fits[a].sensitivity_v_per_g.value * vs_ref / float(values["sensitivity_nominal"])) for a in axes}
+    return Calibration(st, positions, fits, implied, from_sens, warnings=warnings)
+
+
+# -- the parameter set ----------------------------------------------------------------
+def ssv_values(cal: Calibration) -> dict:
+    """The base preset's full parameter set with the fitted numbers in (see the module docstring)."""
+    values = dict(scenario.accelerometer_values(cal.settings.preset))
+    for a, f in cal.axes.items():
+        values[f"sensitivity_{a}"] = f.sensitivity_at_reference.value
+        values[f"bias_{a}"] = f.bias_g.value
+        values[f"nonlinearity_{a}"] = 0.0
+        for b, c in f.coupling.items():
+            values[f"cross_axis_{a}{b}"] = c.value
+            values[f"misalignment_{a}{b}"] = 0.0
+    values["supply_voltage"] = cal.settings.supply
+    values["temperature"] = 25.0
+    _check_ranges(values)
+    return values
+
+
+def _check_ranges(values: dict) -> None:
+    for var in ACCELEROMETER.variables:
+        if var.name not in values or var.type != "Real":
+            continue
+        v = values[var.name]
+        lo_ok = var.min is None or (v > var.min if var.min_exclusive else v >= var.min)
+        hi_ok = var.max is None or v <= var.max
+        if not (math.isfinite(v) and lo_ok and hi_ok):
+            raise UserError(f"the fit gives {var.name} = {v:.6g}, outside the Accelerometer's range "
+                            f"{var.min if var.min is not None else '-inf'}..{var.max if var.max is not None else 'inf'}: "
+                            "the logs do not describe a working device (check the orientation labels)")
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    return repr(float(v))
+
+
+def render_ssv(name: str, values: dict, sources: dict, description: str, header: str) -> str:
+    """An SSP 1.0 ParameterSet in the layout of ssp/parameters/*.ssv (a source comment per parameter)."""
+    types = {v.name: v.type for v in ACCELEROMETER.variables}
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             "<!-- " + header.replace("--", "- -") + " -->",
+             '<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"',
+             '                  xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"',
+             f'                  version="1.0" name={quoteattr(name)}',
+             f"                  description={quoteattr(description)}>",
+             "  <ssv:Parameters>"]
+    for pname, v in values.items():
+        if pname not in types:
+            continue
+        src = sources.get(pname)
+        if src:
+            lines.append(f"    <!-- {escape(src).replace('--', '- -')} -->")
+        lines.append(f'    <ssv:Parameter name={quoteattr(pname)}><ssv:{types[pname]} value="{_fmt(v)}"/></ssv:Parameter>')
+    lines += ["  </ssv:Parameters>",
+              "  <ssv:Annotations>",
+              '    <ssc:Annotation type="adxl-fmu.preset"><Preset component="Accelerometer"/></ssc:Annotation>',
+              "  </ssv:Annotations>",
+              "</ssv:ParameterSet>", ""]
+    return "\n".join(lines)
+
+
+def write_ssv(cal: Calibration, path: Path, logs: Sequence[str]) -> dict:
+    """Write the calibrated parameter set to `path`; returns its values."""
+    path = Path(path)
+    values = ssv_values(cal)
+    st = cal.settings
+    names = ", ".join(Path(p).name for p in logs)
+    fitted = f"calibrate: least-squares fit from {names}"
+    sources = {}
+    base = scenario.load(st.preset, "Accelerometer").sources
+    for pname in values:
+        sources[pname] = base.get(pname, f"{st.preset}: FMU default")
+    for a, f in cal.axes.items():
+        sources[f"sensitivity_{a}"] = (f"{fitted}: {f.sensitivity_v_per_g.value:.6g} +- {f.sensitivity_v_per_g.se:.2g} V/g "
+                                       f"at the logged supply {st.supply:g} V, scaled to supply_reference")
+        sources[f"bias_{a}"] = (f"{fitted}: zero-g level {f.zero_g_volts.value:.6g} +- {f.zero_g_volts.se:.2g} V, "
+                                f"bias = (V0 - Vs/2)/S with Vs = {st.supply:g} V; +- {f.bias_g.se:.2g} g")
+        sources[f"nonlinearity_{a}"] = f"{fitted}: the fit is linear"
+        for b, c in f.coupling.items():
+            sources[f"cross_axis_{a}{b}"] = f"{fitted}: misalignment + cross-axis (only the sum is identifiable), +- {c.se:.2g}"
+            sources[f"misalignment_{a}{b}"] = f"{fitted}: carried in cross_axis_{a}{b} (only the sum is identifiable)"
+    sources["supply_voltage"] = f"the logged supply ({st.sources.get('supply')}): the bias is relative to it"
+    sources["temperature"] = "calibrate: the logs' temperature is taken as 25 C (tempcos not fitted)"
+    name = path.stem
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    header = (f"Calibrated {st.preset}-family device, fitted by `python -m harness calibrate` on {stamp} from "
+              f"{len(cal.positions)} static positions in {names}; gravity {st.g_local:.6f} m/s^2 (latitude "
+              f"{st.latitude:g} deg, height {st.height:g} m), ADC {st.adc_bits} bits, vref {st.vref:g} V, supply "
+              f"{st.supply:g} V. {COUPLING_NOTE}.")
+    text = render_ssv(name, values, sources, f"calibrated device ({len(cal.positions)} positions, base {st.preset})", header)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    except OSError as e:
+        raise UserError(f"{path}: cannot write the parameter set: {e.strerror or e}") from None
+    return values
+
+
+def read_ssv(path: Path) -> dict:
+    """The values of a written parameter set, read back with the project's one .ssv reader."""
+    from . import presets
+
+    return dict(presets.parse(Path(path).read_bytes(), str(path)).values)
+
+
+# -- re-simulation ----------------------------------------------------------------------
+@dataclass
+class Check:
+    """A position re-simulated with the written parameter set."""
+
+    log: str
+    orientation: str
+    first_line: int
+    logged: list  # mean counts per present axis
+    simulated: list
+    difference: list
+    max_abs: float
+
+
+def verify(cal: Calibration, values: dict, adc: Optional[str] = None, duration: float = 5.0, rate: float = 100.0,
+           seed: int = 1, native: bool = False) -> list[Check]:
+    """Every position through the bench FMU chain with the calibrated Accelerometer; mean counts."""
+    from . import bench, orientations
+
+    st = cal.settings
+    axes = AXES[: st.channels]
+    adc_name = adc or scenario.default_adc()
+    adc_values = {**scenario.load(adc_name, "ArduinoADC").values, "bits": st.adc_bits, "vref": st.vref}
+    grav = {**scenario.load(st.gravity, "GravitySource").values, "latitude": st.latitude, "height": st.height}
+    checks = []
+    for n, p in enumerate(cal.positions):
+        acc = {**values, "seed": int(seed) + n}
+        g = {**grav, **dict(orientations.angles(p.orientation))}
+        out = bench.simulate(acc, g, {**adc_values, "seed": int(seed) + 1000 + n}, duration=duration, rate=rate,
+                             native=native)
+        sim = [float(np.mean(out[f"{a}_counts"])) for a in axes]
+        logged = [p.mean_counts[AXES.index(a)] for a in axes]
+        diff = [s - m for s, m in zip(sim, logged)]
+        checks.append(Check(p.log, p.orientation, p.first_line, logged, sim, diff, max(abs(d) for d in diff)))
+    return checks
+
+
+def calibrate(paths: Sequence, out: Optional[Path] = None, preset=None, gravity=None, latitude=None, height=None,
+              supply=None, adc_bits=None, vref=None, orientation=None, skip_s: float = 0.0,
+              magnitude_tolerance: float = MAGNITUDE_TOLERANCE) -> Calibration:
+    """Read the logs, fit, and (if `out`) write the parameter set."""
+    if not paths:
+        raise UserError("no logs given")
+    if not (math.isfinite(skip_s) and skip_s >= 0):
+        raise UserError(f"skip = {skip_s!r} s: expected a non-negative number of seconds")
+    if not (math.isfinite(magnitude_tolerance) and magnitude_tolerance > 0):
+        raise UserError(f"magnitude tolerance = {magnitude_tolerance!r} g: expected a positive number")
+    logs = [logfile.read(p) for p in paths]
+    st = settings_for(logs, preset, gravity, latitude, height, supply, adc_bits, vref)
+    positions = positions_from_logs(logs, orientation, skip_s)
+    cal = fit(positions, st, magnitude_tolerance)
+    if out is not None:
+        write_ssv(cal, Path(out), [str(p) for p in paths])
+    return cal

@@ -1,0 +1,353 @@
+"""Monte Carlo over the datasheet tolerances, on Dask (MODEL.md `montecarlo`).
+
+N device instances are drawn around an Accelerometer preset from the
+datasheet tolerances (`harness.tolerances`: which law per parameter, and
+why); each is simulated through the bench FMU chain (GravitySource ->
+Accelerometer -> ArduinoADC, `harness.bench.simulate`) as one Dask task, and
+reduced to its mean reading per axis, in g (the Accelerometer's a_out) and in
+ADC counts.  The spread of those means over the instances is the band a
+healthy device falls in: per-axis percentiles, a CSV of every instance and a
+histogram.
+
+Reproducibility: instance i draws everything (its deviations and the noise
+seeds of its Accelerometer and ADC) from its own generator,
+`numpy.random.default_rng(SeedSequence(seed, spawn_key=(i,)))`, i.e. the i-th
+child that `SeedSequence(seed).spawn` would give.  So an instance does not
+depend on N, on which worker runs it or in which order tasks finish; results
+are gathered by index.  The same seed gives the same instances and results
+with 1, 2 or any number of workers, here or on a remote cluster.
+
+Parallelism: pythonfmu FMUs run Python under the GIL, so threads would not
+help: the default is a `dask.distributed.LocalCluster` of K single-threaded
+worker *processes*; `scheduler` connects to an existing cluster instead (its
+workers need this repository on their PYTHONPATH and the FMUs built).
+"""
+from __future__ import annotations
+
+import atexit
+import csv
+import logging
+import math
+import sys
+import time
+import uuid
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Iterator, Optional
+
+import numpy as np
+
+from . import tolerances
+from .errors import UserError
+
+AXES = ("x", "y", "z")
+PERCENTILES = (0.5, 2.5, 50.0, 97.5, 99.5)
+BAND_PERCENTILES = (0.5, 99.5)  # the compare band: 99 % of the instances
+MAX_INSTANCES = 1_000_000
+MAX_SEED = 2**31 - 1  # the FMUs' seed range
+
+
+# -- the instances -------------------------------------------------------------------
+@dataclass
+class Setup:
+    """What every instance shares: the bench around the device (full parameter dicts)."""
+
+    preset: str
+    accelerometer: dict  # the preset's full parameter set, supply_voltage included
+    gravity: dict
+    adc: dict
+    duration: float
+    rate: float
+    native: bool = False
+
+
+@dataclass
+class DeviceInstance:
+    index: int
+    accelerometer: dict  # full parameter set of this instance (seed included)
+    adc_seed: int
+    drawn: dict  # the deviations, by parameter (or package_<axis>)
+
+
+def instance_rng(seed: int, index: int) -> np.random.Generator:
+    """Instance `index`'s own generator: SeedSequence(seed).spawn(...)[index], independent of N."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index),)))
+
+
+def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
+    """N instances around the setup's Accelerometer (seeds first, then the deviations in table order)."""
+    family = tolerances.family_of(setup.preset)
+    out = []
+    for i in range(n):
+        rng = instance_rng(seed, i)
+        accel_seed = int(rng.integers(0, MAX_SEED, endpoint=True))
+        adc_seed = int(rng.integers(0, MAX_SEED, endpoint=True))
+        params, drawn = tolerances.draw(family, setup.accelerometer, rng)
+        params["seed"] = accel_seed
+        out.append(DeviceInstance(i, params, adc_seed, drawn))
+    return out
+
+
+def simulate_instance(index: int, accelerometer: dict, gravity: dict, adc: dict, duration: float, rate: float,
+                      native: bool = False) -> dict:
+    """One bench run reduced to per-axis means (the Dask task; runs in a worker process)."""
+    from . import bench
+
+    out = bench.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native)
+    axes = AXES[: int(accelerometer.get("channels", 3))]
+    return {
+        "index": index,
+        "g": {a: float(np.mean(out[f"a{a}_out"])) for a in axes},
+        "counts": {a: float(np.mean(out[f"{a}_counts"])) for a in axes},
+        "volts": {a: float(np.mean(out[f"v{a}_out"])) for a in axes},
+    }
+
+
+# -- the cluster -------------------------------------------------------------------------
+@contextmanager
+def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
+    """A dask.distributed Client: on `scheduler` if given, else on a fresh LocalCluster of
+    `workers` single-threaded processes (closed on exit)."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            c = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise UserError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({e})") from None
+        try:
+            yield c
+        finally:
+            c.close()
+        return
+    if not 1 <= int(workers) <= 256:
+        raise UserError(f"--workers {workers}: expected 1..256 worker processes")
+    cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0)
+    c = Client(cluster)
+    try:
+        yield c
+    finally:
+        c.close()
+        cluster.close()
+
+
+def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label: str = "instances") -> list[dict]:
+    """Submit (index, accelerometer, adc) tasks; results in index order whatever order they finish."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler may hold other campaigns' tasks
+    futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, setup.native,
+                        key=f"adxl-mc-{token}-{i}", pure=False) for i, acc, adc in tasks]
+    results: dict[int, dict] = {}
+    bar = tqdm(total=len(futures), desc=label, unit="dev", file=sys.stderr, disable=not progress, leave=False)
+    try:
+        for fut in as_completed(futures):
+            try:
+                r = fut.result()
+            except Exception as e:  # an FMU refusing a drawn value: name the instance
+                raise UserError(f"instance {fut.key.rsplit('-', 1)[1]} failed in its worker: {e}") from None
+            results[r["index"]] = r
+            bar.update(1)
+    finally:
+        bar.close()
+    return [results[i] for i, _, _ in tasks]
+
+
+# -- the campaign -------------------------------------------------------------------------
+@dataclass
+class Campaign:
+    setup: dict
+    n: int
+    seed: int
+    workers: Optional[int]
+    scheduler: Optional[str]
+    levels: list
+    percentiles: dict  # {"g": {axis: [...]}, "counts": {...}}
+    typical: dict  # the preset itself: {"g": {...}, "counts": {...}}
+    typical_inside: dict  # {"g": {axis: bool}, "counts": {...}}: between the lowest and highest percentile
+    elapsed_s: float
+    tolerances: list
+    instances: list = field(default_factory=list)  # [{"index", "parameters": {...}, "g", "counts", "volts"}]
+    files: dict = field(default_factory=dict)
+
+    def as_dict(self, with_instances: bool = False) -> dict:
+        d = asdict(self)
+        if not with_instances:
+            d.pop("instances")
+        return d
+
+
+def _check(n: int, seed: int, setup: Setup) -> None:
+    if not 1 <= int(n) <= MAX_INSTANCES:
+        raise UserError(f"--n {n}: expected 1..{MAX_INSTANCES} instances")
+    if not 0 <= int(seed) <= MAX_SEED:
+        raise UserError(f"--seed {seed}: expected an integer 0..{MAX_SEED}")
+    if not (math.isfinite(setup.duration) and setup.duration > 0):
+        raise UserError(f"--duration {setup.duration!r}: expected a positive number of seconds")
+    if not (math.isfinite(setup.rate) and 0 < setup.rate <= 1e6):
+        raise UserError(f"--rate {setup.rate!r}: expected 0 < rate <= 1e6 Hz")
+    if round(setup.duration * setup.rate) < 1:
+        raise UserError(f"--duration {setup.duration} s at {setup.rate} Hz is less than one step")
+
+
+def campaign(setup: Setup, n: int, seed: int, workers: int = 2, scheduler: Optional[str] = None,
+             progress: bool = True, c=None) -> Campaign:
+    """Draw, simulate (the instances and the preset itself) and summarise.  `c`: an open Client to reuse."""
+    _check(n, seed, setup)
+    insts = draw_instances(setup, n, seed)
+    typical_acc = {**setup.accelerometer, "seed": int(seed)}
+    tasks = [(d.index, d.accelerometer, {**setup.adc, "seed": d.adc_seed}) for d in insts]
+    tasks.append((n, typical_acc, {**setup.adc, "seed": (int(seed) + 1) % (MAX_SEED + 1)}))  # index n: the preset
+    t0 = time.perf_counter()
+    if c is None:
+        with client(workers, scheduler) as cl:
+            results = run_tasks(cl, tasks, setup, progress)
+    else:
+        results = run_tasks(c, tasks, setup, progress)
+    elapsed = time.perf_counter() - t0
+    typical = results.pop()
+    axes = list(typical["g"])
+    levels = list(PERCENTILES)
+    pct = {unit: {a: [float(v) for v in np.percentile([r[unit][a] for r in results], levels)] for a in axes}
+           for unit in ("g", "counts")}
+    inside = {unit: {a: bool(pct[unit][a][0] <= typical[unit][a] <= pct[unit][a][-1]) for a in axes}
+              for unit in ("g", "counts")}
+    varied = tolerances.parameter_names(tolerances.family_of(setup.preset), int(setup.accelerometer.get("channels", 3)))
+    rows = []
+    for d, r in zip(insts, results):
+        rows.append({"index": d.index, "accelerometer_seed": d.accelerometer["seed"], "adc_seed": d.adc_seed,
+                     "parameters": {p: d.accelerometer[p] for p in varied},
+                     "package": {k: v for k, v in d.drawn.items() if k.startswith("package_")},
+                     "g": r["g"], "counts": r["counts"], "volts": r["volts"]})
+    info = {"preset": setup.preset, "duration": setup.duration, "rate": setup.rate, "native": setup.native,
+            "supply": setup.accelerometer.get("supply_voltage"),
+            "gravity": {k: setup.gravity[k] for k in ("latitude", "height", "roll", "pitch", "yaw") if k in setup.gravity},
+            "adc": {k: setup.adc[k] for k in ("bits", "vref", "noise_lsb") if k in setup.adc}}
+    return Campaign(info, int(n), int(seed), None if scheduler else int(workers), scheduler, levels, pct,
+                    {"g": typical["g"], "counts": typical["counts"]}, inside, elapsed,
+                    tolerances.describe(tolerances.family_of(setup.preset)), rows)
+
+
+# -- outputs -------------------------------------------------------------------------------
+def write_csv(cam: Campaign, path: Path) -> Path:
+    """instances.csv: one row per instance, its seeds, every varied parameter and its mean readings."""
+    rows = cam.instances
+    if not rows:
+        raise ValueError("no instances")
+    axes = list(rows[0]["g"])
+    params = list(rows[0]["parameters"])
+    package = list(rows[0]["package"])
+    header = (["index", "accelerometer_seed", "adc_seed"] + params + package
+              + [f"a{a}_out_g" for a in axes] + [f"{a}_counts" for a in axes] + [f"v{a}_out_V" for a in axes])
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for r in rows:
+            w.writerow([r["index"], r["accelerometer_seed"], r["adc_seed"]]
+                       + [repr(float(r["parameters"][p])) for p in params]
+                       + [repr(float(r["package"][p])) for p in package]
+                       + [repr(r["g"][a]) for a in axes] + [repr(r["counts"][a]) for a in axes]
+                       + [repr(r["volts"][a]) for a in axes])
+    return Path(path)
+
+
+def write_histogram(cam: Campaign, path: Path) -> Path:
+    """histogram.png: per axis, the instances' mean readings (g), the percentiles and the preset."""
+    from . import plots  # sets the Agg backend
+
+    import matplotlib.pyplot as plt
+
+    axes = list(cam.typical["g"])
+    fig, panels = plt.subplots(1, len(axes), figsize=(4.2 * len(axes), 3.6), squeeze=False)
+    lo, hi = cam.levels[0], cam.levels[-1]
+    for ax, a in zip(panels[0], axes):
+        g = np.array([r["g"][a] for r in cam.instances])
+        ax.hist(g, bins=max(5, min(60, int(math.sqrt(len(g))) * 2)), color=plots.COLORS.get(a, "0.5"), alpha=0.75)
+        p = cam.percentiles["g"][a]
+        ax.axvspan(p[0], p[-1], color="0.85", zorder=0, label=f"{lo:g}..{hi:g} %")
+        for level, v in zip(cam.levels, p):
+            ax.axvline(v, color="k", lw=0.6, ls=":" if level != 50.0 else "-")
+        ax.axvline(cam.typical["g"][a], color="k", lw=1.5, ls="--", label=f"{cam.setup['preset']}")
+        ax.set_xlabel(f"mean a{a}_out (g)")
+        ax.set_ylabel("instances")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Monte Carlo: {cam.n} instances of {cam.setup['preset']} (seed {cam.seed})", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=plots.DPI)
+    plt.close(fig)
+    return Path(path)
+
+
+def write_outputs(cam: Campaign, out: Path) -> dict:
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UserError(f"--out {out}: cannot create the directory: {e.strerror or e}") from None
+    import json
+
+    files = {"instances": str(write_csv(cam, out / "instances.csv")),
+             "histogram": str(write_histogram(cam, out / "histogram.png")),
+             "summary": str(out / "summary.json")}
+    cam.files = files
+    (out / "summary.json").write_text(json.dumps(cam.as_dict(), indent=1) + "\n", encoding="utf-8")
+    return files
+
+
+# -- the compare band ------------------------------------------------------------------------
+BAND = {"n": 200, "seed": None, "workers": 2, "scheduler": None}  # seed None: the comparison's seed
+_band_client = None
+
+
+def configure_band(n: Optional[int] = None, seed: Optional[int] = None, workers: Optional[int] = None,
+                   scheduler: Optional[str] = None) -> None:
+    """Settings of `compare --band montecarlo` (None keeps the default)."""
+    for k, v in (("n", n), ("seed", seed), ("workers", workers), ("scheduler", scheduler)):
+        if v is not None:
+            BAND[k] = v
+
+
+def _shared_client():
+    """One cluster for every orientation of a comparison (started once, closed at exit)."""
+    global _band_client
+    if _band_client is None:
+        cm = client(int(BAND["workers"]), BAND["scheduler"])
+        _band_client = (cm, cm.__enter__())
+        atexit.register(_close_shared)
+    return _band_client[1]
+
+
+def _close_shared() -> None:
+    global _band_client
+    if _band_client is not None:
+        cm, _ = _band_client
+        _band_client = None
+        try:
+            cm.__exit__(None, None, None)
+        except Exception:
+            pass
+
+
+def compare_band(ctx):
+    """`compare --band montecarlo`: the 0.5..99.5 percentiles of the instances' mean counts,
+    simulated for the log's orientation, supply and ADC."""
+    from .compare import Band
+
+    s = ctx.scenario
+    args = s.arguments()
+    setup = Setup(s.accelerometer, args["accelerometer"], args["gravity"], args["adc"], s.duration, s.rate, s.native)
+    seed = int(BAND["seed"] if BAND["seed"] is not None else s.seed)
+    cam = campaign(setup, int(BAND["n"]), seed, progress=sys.stderr.isatty(), c=_shared_client())
+    i_lo, i_hi = cam.levels.index(BAND_PERCENTILES[0]), cam.levels.index(BAND_PERCENTILES[1])
+    lo = {a: cam.percentiles["counts"][a][i_lo] for a in ctx.axes}
+    hi = {a: cam.percentiles["counts"][a][i_hi] for a in ctx.axes}
+    members = {f"p{level:g}": {a: cam.percentiles["counts"][a][k] for a in ctx.axes} for k, level in enumerate(cam.levels)}
+    members[f"{s.accelerometer} (typical)"] = {a: cam.typical["counts"][a] for a in ctx.axes}
+    return Band("montecarlo",
+                f"Monte Carlo over the datasheet tolerances: {cam.n} instances of {s.accelerometer} (seed {seed}), "
+                f"{BAND_PERCENTILES[0]:g}..{BAND_PERCENTILES[1]:g} percentiles of the mean counts at the log's "
+                "orientation and supply", lo, hi, members)
