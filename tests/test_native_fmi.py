@@ -1,0 +1,303 @@
+"""The native FMUs' strict FMI 2.0 layer (fmu_src/common/fmi2.c).
+
+Most checks run the same calls on the pythonfmu FMU (slave.py behind guard.c)
+and on the native one and require the same answer and the same logged words:
+the two are one model behind two FMI fronts.  The rest (state handling, many
+instances, GUID, log categories) are checked on the native FMU directly.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from harness.fmu import FmuError, Instance
+from native_helpers import Raw, native, pythonfmu
+
+OUT = ["ax_out", "ay_out", "az_out", "vx_out", "vy_out", "vz_out"]
+
+
+def _bits(values) -> list[str]:
+    return [repr(float(v)) for v in values]
+
+
+def _outcome(path, start, action, name="dev"):
+    """What a run does: ('ok', None) or (failing call, messages it logged)."""
+    try:
+        with Instance(path, name=name, start=start) as inst:
+            if action:
+                action(inst)
+        return ("ok", None)
+    except FmuError as e:
+        return (e.call, e.messages)
+
+
+def _step(inst, n=1):
+    for _ in range(n):
+        inst.step(0.001)
+
+
+def _after_error(inst):
+    inst.set(ax_in=math.nan)
+    with pytest.raises(FmuError):
+        inst.step(0.001)
+    inst.step(0.001)
+
+
+ACCEL_CASES = {
+    "init: out of range": (dict(bandwidth_x=-1.0), None),
+    "init: NaN parameter": (dict(sensitivity_nominal=math.nan), None),
+    "init: Integer out of range": (dict(channels=5), None),
+    "init: seed negative": (dict(seed=-1), None),
+    "init: NaN start input": (dict(az_in=math.nan), None),
+    "init: empty output swing": (dict(supply_voltage=0.3), None),
+    "step: NaN input": ({}, lambda i: (i.set(ax_in=math.nan), _step(i))),
+    "step: infinite input": ({}, lambda i: (i.set(az_in=-math.inf), _step(i))),
+    "step: supply 0": ({}, lambda i: (i.set(supply_voltage=0.0), _step(i))),
+    "step: below absolute zero": ({}, lambda i: (i.set(temperature=-300.0), _step(i))),
+    "step: swing empty": ({}, lambda i: (i.set(supply_voltage=0.25), _step(i))),
+    "step: h = 0": ({}, lambda i: i.step(0.0)),
+    "step: h < 0": ({}, lambda i: i.step(-1e-3)),
+    "step: h NaN": ({}, lambda i: i.step(math.nan)),
+    "step: h inf": ({}, lambda i: i.step(math.inf)),
+    "set: fixed parameter": ({}, lambda i: i.set(channels=2)),
+    "set: fixed seed": ({}, lambda i: i.set(seed=2)),
+    "set: tunable out of range": ({}, lambda i: i.set(bandwidth_x=0.0)),
+    "set: tunable not finite": ({}, lambda i: i.set(bias_x=math.inf)),
+    "set: tunable above max": ({}, lambda i: i.set(misalignment_zy=0.75)),
+    "set: an output": ({}, lambda i: i.set(ax_out=1.0)),
+    "set: atomic (one bad of two)": ({}, lambda i: (i.set(bias_x=0.5, bias_y=500.0), _step(i))),
+    "get: wrong type": ({}, lambda i: i._call("fmi2GetReal", i.raw.getReal, [i.vr("self_test")])),
+    "get: unknown value reference": ({}, lambda i: i._call("fmi2GetReal", i.raw.getReal, [0, 999, 7])),
+    "set: wrong type": ({}, lambda i: i._call("fmi2SetBoolean", i.raw.setBoolean, [i.vr("ax_in"), 0], [True, False])),
+    "string: none here": ({}, lambda i: i._call("fmi2GetString", i.raw.getString, [0])),
+    "call after an error": ({}, _after_error),
+    "terminated: set refused": ({}, lambda i: (i.raw.terminate(), i.set(ax_in=1.0))),
+}
+
+
+@pytest.mark.parametrize("case", list(ACCEL_CASES))
+def test_accelerometer_errors_read_the_same(case):
+    start, action = ACCEL_CASES[case]
+    py = _outcome(pythonfmu("Accelerometer"), start, action)
+    c = _outcome(native("Accelerometer"), start, action)
+    assert py[0] != "ok", "the case must be an error"
+    assert c == py
+
+
+def test_messages_name_the_variable_value_and_range():
+    call, messages = _outcome(native("Accelerometer"), {}, lambda i: i.set(bandwidth_y=2e6))
+    assert call == "fmi2SetReal"
+    assert messages == ["Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"]
+
+
+def test_percent_in_instance_name_is_escaped_the_same():
+    action = lambda i: (i.set(ax_in=math.nan), _step(i))  # noqa: E731
+    py = _outcome(pythonfmu("Accelerometer"), {}, action, name="100%s")
+    c = _outcome(native("Accelerometer"), {}, action, name="100%s")
+    assert c == py and "100%%s" in c[1][0]
+
+
+OTHER_CASES = {
+    ("GravitySource", "latitude out of range"): (dict(latitude=100.0), None),
+    ("GravitySource", "tunable refused in step"): ({}, lambda i: i.set(gamma_equator=0.0)),
+    ("GravitySource", "no inputs, h < 0"): ({}, lambda i: i.step(-1.0)),
+    ("ArduinoADC", "bits fixed"): ({}, lambda i: i.set(bits=12)),
+    ("ArduinoADC", "bits out of range"): (dict(bits=30), None),
+    ("ArduinoADC", "vref 0"): ({}, lambda i: i.set(vref=0.0)),
+    ("ArduinoADC", "infinite input"): ({}, lambda i: (i.set(vy_in=math.inf), _step(i))),
+    ("ArduinoADC", "get counts as Real"): ({}, lambda i: i._call("fmi2GetReal", i.raw.getReal, [i.vr("x_counts")])),
+}
+
+
+@pytest.mark.parametrize("model,case", list(OTHER_CASES))
+def test_other_models_errors_read_the_same(model, case):
+    start, action = OTHER_CASES[(model, case)]
+    py = _outcome(pythonfmu(model), start, action)
+    c = _outcome(native(model), start, action)
+    assert py[0] != "ok"
+    assert c == py
+
+
+# -- the state machine, call by call ---------------------------------------------------
+def _sequence(path):
+    """A walk through every FMI state, with calls each state must refuse."""
+    r = Raw(path, "walk")
+    a, st = r.vr["az_out"], r.vr["self_test"]
+    calls = [
+        ("doStep", 0.0, 0.001), ("getReal", [a]), ("exitInitializationMode",), ("terminate",),  # instantiated
+        ("setupExperiment", None, 0.0), ("enterInitializationMode",),
+        ("setupExperiment", None, 0.0), ("enterInitializationMode",), ("doStep", 0.0, 0.001),  # init
+        ("getReal", [a]), ("setBoolean", [st], [True]), ("exitInitializationMode",),
+        ("exitInitializationMode",), ("enterInitializationMode",),  # step
+        ("doStep", 0.0, 0.001), ("getReal", [a]), ("terminate",),
+        ("doStep", 0.001, 0.001), ("setReal", [r.vr["ax_in"]], [1.0]), ("getReal", [a]),  # terminated
+        ("reset",), ("getReal", [a]),  # instantiated again, usable again
+        ("setupExperiment", None, 0.0), ("enterInitializationMode",), ("exitInitializationMode",),
+        ("doStep", 0.0, 0.001), ("getReal", [a]),
+    ]
+    out = []
+    for name, *args in calls:
+        ok, result, messages = r.call(name, *args)
+        out.append((name, ok, _bits(result) if name == "getReal" and ok else None, messages))
+    r.free()
+    return out
+
+
+def test_state_machine_walk_matches_pythonfmu():
+    py = _sequence(pythonfmu("Accelerometer"))
+    c = _sequence(native("Accelerometer"))
+    expected_ok = [False, False, False, False, True, True, False, False, False, True, True, True, False, False,
+                   True, True, True, False, False, True, True, False, True, True, True, True, True]
+    assert [ok for _, ok, _, _ in c] == expected_ok
+    assert c == py
+    refusals = [m for name, ok, _, m in c if not ok]
+    assert refusals[0] == ["fmi2DoStep is not allowed in state instantiated"]
+    assert ["fmi2SetReal is not allowed in state terminated"] in refusals
+
+
+def test_error_state_and_the_ways_out():
+    with Instance(native("Accelerometer"), name="e", start={"az_in": 9.80665}) as inst:
+        good = inst.get_state()
+        _step(inst, 5)
+        after = inst.get(*OUT)
+        inst.set(ax_in=math.nan)
+        with pytest.raises(FmuError):
+            inst.step(0.001)
+        # reading is allowed in the error state; the refused step changed nothing
+        assert _bits(inst.get(*OUT)) == _bits(after)
+        with pytest.raises(FmuError, match="not allowed in state error"):
+            inst.set(ax_in=0.0)
+        inst.set_state(good)  # a state saved in step mode brings it back
+        inst.time = 0.0
+        _step(inst, 5)
+        assert _bits(inst.get(*OUT)) == _bits(after)
+        inst.set(ax_in=math.nan)
+        with pytest.raises(FmuError):
+            inst.step(0.001)
+        bad = inst.get_state()
+        with pytest.raises(FmuError, match="saved in an error state"):
+            inst.set_state(bad)
+        inst.raw.reset()  # and reset starts over
+        inst.raw.setupExperiment(startTime=0.0)
+        inst.raw.enterInitializationMode()
+        inst.raw.exitInitializationMode()
+        inst.raw.doStep(0.0, 0.001)
+
+
+# -- FMU states ------------------------------------------------------------------------
+def _trace(inst, n, t0):
+    out = []
+    t = t0
+    for k in range(n):
+        inst.set(ax_in=math.sin(0.1 * k), self_test=k % 17 == 0)
+        inst.raw.doStep(t, 0.001)
+        t += 0.001
+        out.append(_bits(inst.get(*OUT)))
+    return out, t
+
+
+def test_state_get_set_serialize_replays_exactly():
+    start = {"az_in": 9.80665, "seed": 5, "noise_density_x": 1e-3}
+    with Instance(native("Accelerometer"), name="a", start=start) as a, Instance(pythonfmu("Accelerometer"), name="p", start=start) as p:
+        _, t = _trace(a, 30, 0.0)
+        _trace(p, 30, 0.0)
+        state = a.get_state()
+        blob = a.serialize(state)
+        first, _ = _trace(a, 50, t)
+        a.set_state(state)
+        again, _ = _trace(a, 50, t)
+        assert again == first
+        assert _trace(p, 50, t)[0] == first  # the pythonfmu twin went the same way
+        a.free_state(state)
+    with Instance(native("Accelerometer"), name="b", start={"seed": 99}) as b:  # another seed: all replaced
+        restored = b.deserialize(blob)
+        b.set_state(restored)
+        assert _trace(b, 50, t)[0] == first
+        b.free_state(restored)
+
+
+def test_state_set_reconfigures_like_the_python_slave():
+    """A state saved with a parameter change pending restores that change (slave.py's _restore)."""
+    outcomes = []
+    for path in (pythonfmu("Accelerometer"), native("Accelerometer")):
+        with Instance(path, name="r", start={"az_in": 9.80665, "noise_enabled": False}) as inst:
+            _step(inst, 3)
+            inst.set(sensitivity_z=0.33)
+            state = inst.get_state()
+            _step(inst, 2)
+            inst.set_state(state)
+            outcomes.append(_bits(inst.get(*OUT)))
+    assert outcomes[0] == outcomes[1]
+
+
+@pytest.mark.parametrize("blob,why", [
+    (b"", "is not a state"), (b"\x00" * 200, "not a serialized state"), (b"ADXLNATIVESTATE1" + b"\x00" * 100, "another FMU"),
+])
+def test_deserialize_refuses_what_is_not_a_state(blob, why):
+    with Instance(native("Accelerometer"), name="d") as inst:
+        with pytest.raises(FmuError, match=why):
+            inst.deserialize(blob)
+
+
+def test_deserialize_refuses_another_models_state():
+    with Instance(native("GravitySource"), name="g") as g:
+        s = g.get_state()
+        blob = g.serialize(s)
+        g.free_state(s)
+    with Instance(native("Accelerometer"), name="a") as a:
+        with pytest.raises(FmuError, match="the state is of another FMU"):
+            a.deserialize(blob)
+        s = a.get_state()
+        good = a.serialize(s)
+        with pytest.raises(FmuError, match="bytes, a state of this FMU has"):
+            a.deserialize(good[:-8])
+
+
+# -- instances -------------------------------------------------------------------------
+def test_many_instances_in_one_process_are_independent():
+    seeds = [1, 2, 3, 4, 5, 6, 7, 8]
+    path = native("Accelerometer")
+    alone = {}
+    for s in seeds:
+        with Instance(path, name=f"alone{s}", start={"seed": s, "az_in": 9.8}) as inst:
+            alone[s] = [_bits(inst.get(*OUT))]
+            for k in range(100):
+                inst.set(ax_in=0.01 * k * s)
+                inst.step(0.001)
+                alone[s].append(_bits(inst.get(*OUT)))
+    insts = {s: Instance(path, name=f"together{s}", start={"seed": s, "az_in": 9.8}) for s in seeds}
+    try:
+        together = {s: [_bits(i.get(*OUT))] for s, i in insts.items()}
+        for k in range(100):
+            for s, i in insts.items():  # interleaved, one step each
+                i.set(ax_in=0.01 * k * s)
+                i.step(0.001)
+                together[s].append(_bits(i.get(*OUT)))
+    finally:
+        for i in insts.values():
+            i.close()
+    assert together == alone
+    assert len({tuple(map(tuple, v)) for v in alone.values()}) == len(seeds)  # the seeds matter
+
+
+def test_wrong_guid_is_refused():
+    with pytest.raises(Exception):
+        Raw(native("Accelerometer"), "g", guid="{00000000-0000-0000-0000-000000000000}")
+
+
+def test_unknown_log_category_is_refused():
+    r = Raw(native("Accelerometer"), "log")
+    ok, _, _ = r.call("setDebugLogging", True, ["logStatusError", "logAll"])
+    assert ok
+    ok, _, messages = r.call("setDebugLogging", True, ["logEverything"])
+    assert not ok and "unknown log category 'logEverything'" in messages[0]
+    r.free()
+
+
+def test_last_successful_time():
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+
+    with Instance(native("Accelerometer"), name="t", start_time=2.0) as inst:
+        inst.step(0.25)
+        assert inst.raw.getRealStatus(fmi2LastSuccessfulTime) == 2.25
