@@ -19,12 +19,14 @@ a row, and comes back on a new pty under the same link after a pause.
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import math
 import os
 import random
 import select
 import signal
+import struct
 import termios
 import time
 import tty
@@ -45,6 +47,7 @@ DEFAULT_RATE_HZ = 100
 DEFAULT_BAUD = 115200
 EOL = b"\r\n"  # Serial.println
 POLL_S = 0.02  # how often the host's presence is checked while idle
+DRAIN_S = 2.0  # the longest wait for the host to read what was sent before a hang-up
 
 
 @dataclass
@@ -55,7 +58,8 @@ class Faults:
     hangup_at: list[float] = field(default_factory=list)  # simulated seconds (samples sent / rate)
     hangup_pause: float = 1.0  # wall seconds the port stays away
     tear: bool = False  # send half a row just before each hang-up
-    tear_pause: float = 0.2  # wall seconds between the half row and the hang-up
+    tear_pause: float = 0.0  # wall seconds between the half row and the hang-up
+    drain: bool = True  # before a hang-up, wait (up to DRAIN_S) until the host has read all that was sent
     seed: int = 0
 
     def check(self) -> None:
@@ -175,6 +179,36 @@ class VirtualPort:
                 return False
         return True
 
+    def unread(self) -> Optional[int]:
+        """Bytes sent that the host has not read yet (None: unknown)."""
+        if self.master is None or self.name is None:
+            return None
+        try:
+            fd = os.open(self.name, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        except OSError:
+            return None
+        try:
+            return struct.unpack("i", fcntl.ioctl(fd, termios.TIOCINQ, b"\0" * 4))[0]
+        except OSError:
+            return None
+        finally:
+            os.close(fd)
+
+    def drain(self, timeout: float = DRAIN_S) -> bool:
+        """Wait until the host has read everything (a pulled cable loses what is in
+        flight; the tests want to know exactly what arrived).  True when drained."""
+        deadline = time.monotonic() + timeout
+        quiet = 0
+        while time.monotonic() < deadline and self.host_connected():
+            time.sleep(0.01)  # a write reaches the tty's read queue a moment after os.write returns
+            n = self.unread()
+            if n is None:
+                return False
+            quiet = quiet + 1 if n == 0 else 0
+            if quiet >= 2:
+                return True
+        return False
+
     def close(self) -> None:
         """The port vanishes: the link goes first, then the pty."""
         try:
@@ -252,6 +286,8 @@ class Emulator:
 
     def _hangup(self) -> None:
         self.stats["hangups"] += 1
+        if self.faults.drain:
+            self.port.drain()
         self.port.close()
         end = time.monotonic() + self.faults.hangup_pause
         while self._stop is None and time.monotonic() < end:

@@ -65,6 +65,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     f.add_argument("--hangup-at", type=_float_list, default=[], metavar="T[,T..]", help="simulated times (s) at which the port vanishes")
     f.add_argument("--hangup-pause", type=float, default=1.0, metavar="S", help="seconds the port stays away (default 1)")
     f.add_argument("--tear", action="store_true", help="send half a row just before each hang-up")
+    f.add_argument("--no-drain", dest="drain", action="store_false",
+                   help="hang up at once, losing what the host has not read yet (default: wait up to 2 s until it has)")
     f.add_argument("--fault-seed", type=int, default=0, help="seed of the fault injection (default 0)")
 
 
@@ -87,7 +89,7 @@ def run(args) -> int:
     if args.link.exists() and not args.link.is_symlink():
         raise UserError(f"--link {args.link} exists and is not a symlink; refusing to replace it")
     faults = em.Faults(garbage=args.garbage, split=args.split, split_pause=args.split_pause,
-                       hangup_at=args.hangup_at, hangup_pause=args.hangup_pause, tear=args.tear,
+                       hangup_at=args.hangup_at, hangup_pause=args.hangup_pause, tear=args.tear, drain=args.drain,
                        seed=args.fault_seed)
     faults.check()
     scen = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=args.orientation,
