@@ -60,6 +60,7 @@ class Setup:
     duration: float
     rate: float
     native: bool = False
+    labels: dict = field(default_factory=dict)  # names for the report: gravity, orientation, adc
 
 
 @dataclass
@@ -222,10 +223,10 @@ def campaign(setup: Setup, n: int, seed: int, workers: int = 2, scheduler: Optio
                      "parameters": {p: d.accelerometer[p] for p in varied},
                      "package": {k: v for k, v in d.drawn.items() if k.startswith("package_")},
                      "g": r["g"], "counts": r["counts"], "volts": r["volts"]})
-    info = {"preset": setup.preset, "duration": setup.duration, "rate": setup.rate, "native": setup.native,
+    info = {"preset": setup.preset, **setup.labels, "duration": setup.duration, "rate": setup.rate, "native": setup.native,
             "supply": setup.accelerometer.get("supply_voltage"),
-            "gravity": {k: setup.gravity[k] for k in ("latitude", "height", "roll", "pitch", "yaw") if k in setup.gravity},
-            "adc": {k: setup.adc[k] for k in ("bits", "vref", "noise_lsb") if k in setup.adc}}
+            "site": {k: setup.gravity[k] for k in ("latitude", "height", "roll", "pitch", "yaw") if k in setup.gravity},
+            "adc_settings": {k: setup.adc[k] for k in ("bits", "vref", "noise_lsb") if k in setup.adc}}
     return Campaign(info, int(n), int(seed), None if scheduler else int(workers), scheduler, levels, pct,
                     {"g": typical["g"], "counts": typical["counts"]}, inside, elapsed,
                     tolerances.describe(tolerances.family_of(setup.preset)), rows)
@@ -335,11 +336,13 @@ def _close_shared() -> None:
 def compare_band(ctx):
     """`compare --band montecarlo`: the 0.5..99.5 percentiles of the instances' mean counts,
     simulated for the log's orientation, supply and ADC."""
+    from . import scenario
     from .compare import Band
 
     s = ctx.scenario
     args = s.arguments()
-    setup = Setup(s.accelerometer, args["accelerometer"], args["gravity"], args["adc"], s.duration, s.rate, s.native)
+    setup = Setup(s.accelerometer, args["accelerometer"], args["gravity"], args["adc"], s.duration, s.rate, s.native,
+                  {"gravity": s.gravity, "orientation": s.orientation, "adc": s.adc or scenario.default_adc()})
     seed = int(BAND["seed"] if BAND["seed"] is not None else s.seed)
     cam = campaign(setup, int(BAND["n"]), seed, progress=sys.stderr.isatty(), c=_shared_client())
     i_lo, i_hi = cam.levels.index(BAND_PERCENTILES[0]), cam.levels.index(BAND_PERCENTILES[1])

@@ -126,7 +126,7 @@ def run_variant(v: Variant, duration: float, rate: float, seed: int, native: boo
     s = Scenario(accelerometer=v.accelerometer, gravity=v.gravity, orientation="z-up", supply=v.supply,
                  duration=duration, rate=rate, seed=seed, native=native)
     t0 = time.perf_counter()
-    series = scenario.run(s, progress=progress)
+    series = scenario.run(s, progress=None if progress else False)
     seconds = time.perf_counter() - t0
     g_local = float(series["g_local"][0])
     u = {a: float(series[f"a{a}"][0]) / G_N for a in AXES}

@@ -6,7 +6,7 @@ from typing import Optional
 
 from . import eq4
 from .paper import ERROR_DEFINITIONS, PAPER_FIG4, PAPER_GRAVITY_KYIV, PAPER_MODEL, TABLES, Study
-from .summary import markdown_table
+from .summary import markdown_table, no_negative_zero
 
 G_N = 9.80665
 AXES = ("x", "y", "z")
@@ -30,7 +30,7 @@ def _variant(study: Study, key: str):
 
 def write(study: Study) -> Path:
     path = study.out / "report.md"
-    path.write_text(render(study), encoding="utf-8")
+    path.write_text(no_negative_zero(render(study)), encoding="utf-8")
     return path
 
 

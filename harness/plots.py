@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import eq4  # noqa: E402
+from .summary import no_negative_zero  # noqa: E402
 
 AXES = ("x", "y", "z")
 COLORS = {"x": "#1f77b4", "y": "#2ca02c", "z": "#d62728"}
@@ -31,20 +32,21 @@ def timeseries(
     to_counts: Optional[tuple[Callable, Callable]] = None,
     reference: Optional[dict] = None,
     reference_label: str = "",
+    axes: tuple = AXES,
 ) -> Path:
     """One panel per axis like the paper's Fig. 4: the reading a_out (g) against time (s).
 
     to_counts: (g -> counts, counts -> g) for a right-hand axis in ADC counts.
     reference: axis -> (lo, hi) drawn as a shaded band (e.g. the paper's Fig. 4 range).
     """
-    axes = [a for a in AXES if f"a{a}_out" in series]
+    axes = [a for a in axes if f"a{a}_out" in series]
     fig, panels = plt.subplots(len(axes), 1, figsize=(9, 2.4 * len(axes) + 0.8), sharex=True, squeeze=False)
     t = np.asarray(series["time"])
     for ax, a in zip(panels[:, 0], axes):
         y = np.asarray(series[f"a{a}_out"])
         ax.plot(t, y, lw=0.5, color=COLORS[a], label=f"a{a}_out")
         m, s = float(y.mean()), float(y.std())
-        ax.axhline(m, color="k", lw=0.8, ls="--", label=f"mean {m:.4f} g, std {s * 1000:.2f} mg")
+        ax.axhline(m, color="k", lw=0.8, ls="--", label=no_negative_zero(f"mean {m:.4f} g, std {s * 1000:.2f} mg"))
         if reference and a in reference:
             lo, hi = reference[a]
             ax.axhspan(lo, hi, color="0.85", zorder=0, label=reference_label)
@@ -87,7 +89,7 @@ def dot_comparison(entries: list[tuple[str, dict, str]], path: Path, title: str,
             ax.axvspan(*bands[a], color="0.88", zorder=0, label=band_label)
         for y, (label, vals, style) in zip(ys, entries):
             ax.plot(vals[a], y, style.lstrip("k"), ms=7, color=COLORS[a] if "o" in style else "k")
-            ax.annotate(f"{vals[a]:.3f}", (vals[a], y), textcoords="offset points", xytext=(6, 3), fontsize=7)
+            ax.annotate(no_negative_zero(f"{vals[a]:.3f}"), (vals[a], y), textcoords="offset points", xytext=(6, 3), fontsize=7)
         ax.set_title(f"{a} axis")
         ax.set_xlabel("reading (g)")
         ax.grid(alpha=0.3)

@@ -22,6 +22,7 @@ ACCEL_DEFAULTS = {v.name: v.start for v in ACCELEROMETER.variables if v.causalit
 ADC_DEFAULTS = {v.name: v.start for v in ADC.variables if v.causality == "parameter"}
 AXES = ("x", "y", "z")
 MAX_STEPS = 10_000_000  # about ten minutes of bench at ~60 us a step
+PROGRESS_STEPS = 40_000  # a progress bar from here on: a few seconds of bench
 
 
 def _presets():
@@ -32,17 +33,28 @@ def _presets():
 
 def load(name: str, component: str):
     """A preset that must belong to `component` (Accelerometer, GravitySource, ArduinoADC)."""
-    p = _presets().load(name)
+    pm = _presets()
+    if name not in pm.names():
+        raise UserError(f"unknown {component} preset {name!r}; known: {', '.join(names(component))} (files in {pm.PRESET_DIR})")
+    p = pm.load(name)
     if p.component != component:
-        known = [n for n in _presets().names() if _presets().load(n).component == component]
-        raise UserError(f"preset {name!r} is a {p.component} preset; expected a {component} preset: {', '.join(known)}")
+        raise UserError(f"preset {name!r} is for the {p.component}; expected {_an(component)} {component} preset: "
+                        f"{', '.join(names(component))}")
     return p
+
+
+def _an(word: str) -> str:
+    return "an" if word[:1].lower() in "aeiou" else "a"
+
+
+def channels(name: str) -> tuple:
+    """The sensing axes an Accelerometer preset has (ADXL1001/1002: x only)."""
+    return AXES[: int(accelerometer_values(name)["channels"])]
 
 
 def names(component: str) -> list[str]:
     """The presets of one component, in the presets module's order."""
-    pm = _presets()
-    return [n for n in pm.names() if pm.load(n).component == component]
+    return _presets().for_component(component)
 
 
 def default_adc() -> str:
@@ -122,11 +134,14 @@ class Scenario:
                 "rate": float(self.rate), "native": self.native}
 
 
-def run(s: Scenario, progress: bool = False) -> dict[str, np.ndarray]:
-    """Check the scenario and run the bench: every series by name, time first."""
+def run(s: Scenario, progress: Optional[bool] = False) -> dict[str, np.ndarray]:
+    """Check the scenario and run the bench: every series by name, time first.
+    progress None: a bar (on stderr) only for runs of PROGRESS_STEPS or more."""
     from . import bench
 
     s.check()
+    if progress is None:
+        progress = s.steps >= PROGRESS_STEPS
     return bench.simulate(**s.arguments(), progress=progress)
 
 

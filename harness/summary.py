@@ -1,6 +1,7 @@
 """Per-axis statistics of a simulation or a log: mean, std, min, max."""
 from __future__ import annotations
 
+import re
 from dataclasses import asdict, dataclass
 from typing import Mapping, Sequence
 
@@ -40,13 +41,21 @@ def axis_stats(series: Mapping[str, np.ndarray], pattern: str, axes: Sequence[st
     return out
 
 
+_NEG_ZERO = re.compile(r"(?<![\w.])-(0(?:\.0+)?)(?![\d.])")
+
+
+def no_negative_zero(text: str) -> str:
+    """'-0.0000' -> '0.0000' wherever a number rounds to zero (a sign there only distracts)."""
+    return _NEG_ZERO.sub(r"\1", text)
+
+
 def format_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: str = "{:.4f}") -> str:
     """A plain-text table, right-aligned numbers, for the terminal."""
     cells = [[floatfmt.format(c) if isinstance(c, float) else str(c) for c in row] for row in rows]
     widths = [max(len(str(h)), *(len(r[i]) for r in cells)) for i, h in enumerate(header)]
     lines = ["  ".join(str(h).rjust(w) for h, w in zip(header, widths))]
     lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
-    return "\n".join(lines)
+    return no_negative_zero("\n".join(lines))
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: str = "{:.4f}") -> str:
@@ -54,4 +63,4 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: st
     cells = [[floatfmt.format(c) if isinstance(c, float) else str(c) for c in row] for row in rows]
     lines = ["| " + " | ".join(map(str, header)) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in cells]
-    return "\n".join(lines)
+    return no_negative_zero("\n".join(lines))

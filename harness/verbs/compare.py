@@ -6,7 +6,7 @@ import sys
 
 from .. import compare as cmp
 from ..errors import FAILED, OK
-from ..summary import format_table
+from ..summary import format_table, no_negative_zero
 
 NAME = "compare"
 HELP = "a logged session against the model: Table-1 style in counts and in g, tolerance band, supply estimate"
@@ -110,7 +110,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps({"ok": True, **c.as_dict(), "all_in_band": c.all_in_band()}))
     else:
-        print(render(c))
+        print(no_negative_zero(render(c)))
     if args.check and c.all_in_band() is False:
         print("check failed: a measured mean lies outside the band", file=sys.stderr)
         return FAILED

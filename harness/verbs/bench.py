@@ -1,0 +1,282 @@
+"""`bench`: the step cost of each FMU, measured side by side in one run."""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import FAILED, OK, UserError
+from ..fmu import BUILD, Instance
+from ..summary import format_table
+
+NAME = "bench"
+HELP = "step cost of each FMU (doStep alone; setReal + doStep + getReal) beside an empty pythonfmu FMU, with ratios"
+EPILOG = """\
+examples:
+  python -m harness bench
+      every FMU in build/ (and build/native/ when built), 7 rounds of 2000 steps
+  python -m harness bench --rounds 15 --steps 5000 --json
+      longer, one JSON object on stdout
+  python -m harness bench --check
+      exit 1 when a target is missed (Accelerometer <= 2x Empty for set+step+get;
+      native Accelerometer doStep <= 1/10 of the pythonfmu one)
+
+Every FMU is instantiated once and all are measured in the same process,
+interleaved in rounds (the order rotates each round) so that a noisy,
+shared machine slows them alike; each figure is the median over the rounds
+of the mean per-call time in a round.  `doStep` goes through fmpy's
+FMU2Slave.doStep (what a Python master pays); `bare` calls the FMU's
+fmi2DoStep through ctypes alone (the FMU's own cost plus a ctypes call, about
+0.3 us); `set+step+get` sets every Real input
+(to its present value), steps, and gets every output (Real and Integer), as a
+master does each communication step.  build/bench/Empty.fmu is a pythonfmu FMU
+with the Accelerometer's variables and a do_step that does nothing: the floor
+of a pythonfmu step on this machine.
+"""
+
+STEP = 0.01  # s, the bench's communication step (100 Hz)
+ISSUE2_MAX = 2.0  # Accelerometer set+step+get vs Empty set+step+get
+ISSUE6_MAX = 0.1  # native doStep vs pythonfmu doStep
+EMPTY = "Empty"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--rounds", type=int, default=7, help="rounds, each measuring every FMU once per mode (default 7)")
+    p.add_argument("--steps", type=int, default=2000, help="steps per measurement (default 2000)")
+    p.add_argument("--only", action="append", metavar="NAME", help="measure only this FMU (repeatable; Empty is always kept)")
+    p.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
+
+
+@dataclass
+class Subject:
+    name: str
+    kind: str  # pythonfmu, native, reference
+    path: Path
+    inst: Instance = None
+    real_in: list = field(default_factory=list)
+    real_out: list = field(default_factory=list)
+    int_out: list = field(default_factory=list)
+    in_values: list = field(default_factory=list)
+    do_step: list = field(default_factory=list)  # us per call, one per round
+    bare_step: list = field(default_factory=list)  # the C function alone, without fmpy's Python wrapper
+    set_step_get: list = field(default_factory=list)
+
+
+def subjects(only=None) -> list[Subject]:
+    """Every FMU that build.py made: python ones, the Empty reference, native ones."""
+    found = []
+    for ident in ("Accelerometer", "GravitySource", "ArduinoADC"):
+        p = BUILD / f"{ident}.fmu"
+        if p.exists():
+            found.append(Subject(ident, "pythonfmu", p))
+    p = BUILD / "bench" / f"{EMPTY}.fmu"
+    if p.exists():
+        found.append(Subject(EMPTY, "reference", p))
+    for p in sorted((BUILD / "native").glob("*.fmu")):
+        found.append(Subject(f"native/{p.stem}", "native", p))
+    if not any(s.name == EMPTY for s in found):
+        raise UserError(f"{BUILD / 'bench' / 'Empty.fmu'} does not exist: run `python3 build.py build` first")
+    if only:
+        known = [s.name for s in found]
+        bad = [n for n in only if n not in known]
+        if bad:
+            raise UserError(f"--only {bad[0]}: no such FMU; built: {', '.join(known)}")
+        found = [s for s in found if s.name in only or s.name == EMPTY]
+    return found
+
+
+def _open(s: Subject) -> None:
+    s.inst = Instance(s.path, name=s.name.replace("/", "_"))
+    vars_ = s.inst.md.modelVariables
+    s.real_in = [s.inst.vr(v.name) for v in vars_ if v.causality == "input" and v.type == "Real"]
+    s.real_out = [s.inst.vr(v.name) for v in vars_ if v.causality == "output" and v.type == "Real"]
+    s.int_out = [s.inst.vr(v.name) for v in vars_ if v.causality == "output" and v.type == "Integer"]
+    s.in_values = list(s.inst.raw.getReal(s.real_in)) if s.real_in else []
+
+
+def _time_do_step(s: Subject, n: int) -> float:
+    step = s.inst.raw.doStep
+    t = s.inst.time
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(t, STEP)
+        t += STEP
+    dt = time.perf_counter() - t0
+    s.inst.time = t
+    return dt / n * 1e6
+
+
+def _time_bare_step(s: Subject, n: int) -> float:
+    """fmi2DoStep through ctypes alone: fmpy's wrapper (status check, call logging)
+    costs about a microsecond a call, which hides a native FMU's own cost."""
+    raw = s.inst.raw
+    fn = raw._functions["fmi2DoStep"]  # fmpy's ctypes function for the FMU's fmi2DoStep
+    c = raw.component
+    t = s.inst.time
+    worst = 0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        status = fn(c, t, STEP, 1)
+        if status > worst:
+            worst = status
+        t += STEP
+    dt = time.perf_counter() - t0
+    s.inst.time = t
+    if worst > 1:  # worse than fmi2Warning
+        raise UserError(f"{s.name}: fmi2DoStep returned status {worst} during the benchmark: {s.inst.messages[-3:]}")
+    return dt / n * 1e6
+
+
+def _time_set_step_get(s: Subject, n: int) -> float:
+    raw = s.inst.raw
+    step, set_real, get_real, get_int = raw.doStep, raw.setReal, raw.getReal, raw.getInteger
+    rin, vin, rout, iout = s.real_in, s.in_values, s.real_out, s.int_out
+    t = s.inst.time
+    t0 = time.perf_counter()
+    for _ in range(n):
+        if rin:
+            set_real(rin, vin)
+        step(t, STEP)
+        t += STEP
+        if rout:
+            get_real(rout)
+        if iout:
+            get_int(iout)
+    dt = time.perf_counter() - t0
+    s.inst.time = t
+    return dt / n * 1e6
+
+
+def measure(subs: list[Subject], rounds: int, steps: int, progress=None) -> None:
+    for s in subs:
+        _open(s)
+    try:
+        for s in subs:  # warm-up: first calls load code and fill caches
+            _time_do_step(s, min(steps, 200))
+            _time_bare_step(s, min(steps, 200))
+            _time_set_step_get(s, min(steps, 200))
+        for r in range(rounds):
+            order = subs[r % len(subs):] + subs[: r % len(subs)]
+            for s in order:
+                modes = [(s.do_step, _time_do_step), (s.bare_step, _time_bare_step), (s.set_step_get, _time_set_step_get)]
+                for store, fn in (modes if r % 2 == 0 else modes[::-1]):
+                    store.append(fn(s, steps))
+            if progress:
+                progress(r + 1, rounds)
+    finally:
+        for s in reversed(subs):
+            s.inst.close()
+
+
+def report(subs: list[Subject], rounds: int, steps: int) -> dict:
+    med = {s.name: (statistics.median(s.do_step), statistics.median(s.set_step_get), statistics.median(s.bare_step))
+           for s in subs}
+    empty = med[EMPTY]
+    fmus = []
+    for s in subs:
+        d, g, b = med[s.name]
+        fmus.append({
+            "name": s.name, "kind": s.kind, "path": str(s.path),
+            "real_inputs": len(s.real_in), "outputs": len(s.real_out) + len(s.int_out),
+            "do_step_us": d, "set_step_get_us": g, "do_step_bare_us": b,
+            "do_step_vs_empty": d / empty[0], "set_step_get_vs_empty": g / empty[1], "do_step_bare_vs_empty": b / empty[2],
+            "do_step_us_rounds": s.do_step, "set_step_get_us_rounds": s.set_step_get, "do_step_bare_us_rounds": s.bare_step,
+        })
+    native = {}
+    for s in subs:
+        if s.kind == "native":
+            ident = s.name.split("/", 1)[1]
+            if ident in med:
+                native[ident] = {
+                    "do_step": med[s.name][0] / med[ident][0],
+                    "set_step_get": med[s.name][1] / med[ident][1],
+                    "do_step_bare": med[s.name][2] / med[ident][2],
+                }
+    acc = med.get("Accelerometer")
+    issue2 = acc[1] / empty[1] if acc else None
+    issue6 = {k: v["do_step"] for k, v in native.items()}
+    issue6_bare = {k: v["do_step_bare"] for k, v in native.items()}
+    return {
+        "ok": True,
+        "rounds": rounds,
+        "steps_per_measurement": steps,
+        "step_size_s": STEP,
+        "statistic": "median over rounds of the mean per-call time in a round, microseconds",
+        "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+                    "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
+        "fmus": fmus,
+        "ratios": {
+            "accelerometer_vs_empty_set_step_get": issue2,
+            "accelerometer_vs_empty_do_step": acc[0] / empty[0] if acc else None,
+            "native_vs_pythonfmu": native,
+        },
+        "targets": {
+            "issue2_accelerometer_vs_empty_set_step_get_max": ISSUE2_MAX,
+            "issue6_native_vs_pythonfmu_do_step_max": ISSUE6_MAX,
+        },
+        # issue 6's target is the Accelerometer's (the product); the two bench FMUs cost
+        # 2-4 us in pythonfmu, within a few ctypes calls of the floor, so theirs are shown only
+        "met": {
+            "issue2": None if issue2 is None else issue2 <= ISSUE2_MAX,
+            "issue6": None if "Accelerometer" not in issue6 else issue6["Accelerometer"] <= ISSUE6_MAX,
+            "issue6_bare": None if "Accelerometer" not in issue6_bare else issue6_bare["Accelerometer"] <= ISSUE6_MAX,
+            "issue6_per_fmu": {k: v <= ISSUE6_MAX for k, v in issue6.items()} or None,
+        },
+    }
+
+
+def render(r: dict) -> str:
+    m = r["machine"]
+    out = [f"{r['rounds']} rounds x {r['steps_per_measurement']} steps of {r['step_size_s']} s; median per call; "
+           f"{m['platform']}, Python {m['python']}, {m['cpus']} CPUs"
+           + (f", load {m['load_average'][0]:.2f}" if m["load_average"] else "")]
+    out.append(format_table(
+        ["FMU", "kind", "doStep us", "x Empty", "bare doStep us", "x Empty", "set+step+get us", "x Empty"],
+        [[f["name"], f["kind"], f"{f['do_step_us']:.2f}", f"{f['do_step_vs_empty']:.2f}",
+          f"{f['do_step_bare_us']:.2f}", f"{f['do_step_bare_vs_empty']:.2f}",
+          f"{f['set_step_get_us']:.2f}", f"{f['set_step_get_vs_empty']:.2f}"] for f in r["fmus"]]))
+    out.append("doStep: through fmpy's FMU2Slave.doStep; bare: the FMU's fmi2DoStep through ctypes alone")
+    ra = r["ratios"]
+    if ra["accelerometer_vs_empty_set_step_get"] is not None:
+        ok = r["met"]["issue2"]
+        out.append(f"Accelerometer / Empty, set+step+get: {ra['accelerometer_vs_empty_set_step_get']:.2f} "
+                   f"(target <= {ISSUE2_MAX:g}: {'met' if ok else 'MISSED'})")
+    for ident, v in ra["native_vs_pythonfmu"].items():
+        ok = v["do_step"] <= ISSUE6_MAX
+        if ident != "Accelerometer":
+            out.append(f"native / pythonfmu {ident}: doStep {v['do_step']:.3f} (1/{1 / v['do_step']:.1f}), bare "
+                       f"{v['do_step_bare']:.3f}, set+step+get {v['set_step_get']:.3f} (no target: near the call floor)")
+            continue
+        okb = v["do_step_bare"] <= ISSUE6_MAX
+        out.append(f"native / pythonfmu {ident}: doStep {v['do_step']:.3f} (1/{1 / v['do_step']:.1f}; target <= {ISSUE6_MAX:g}: "
+                   f"{'met' if ok else 'MISSED'}), bare doStep {v['do_step_bare']:.3f} (1/{1 / v['do_step_bare']:.1f}: "
+                   f"{'met' if okb else 'MISSED'}), set+step+get {v['set_step_get']:.3f}")
+    if not ra["native_vs_pythonfmu"]:
+        out.append("no native FMUs in build/native/: no native ratio")
+    return "\n".join(out)
+
+
+def run(args) -> int:
+    if not 1 <= args.rounds <= 1000:
+        raise UserError(f"--rounds {args.rounds}: expected 1..1000")
+    if not 10 <= args.steps <= 10_000_000:
+        raise UserError(f"--steps {args.steps}: expected 10..10000000")
+    subs = subjects(args.only)
+
+    def progress(done, total):
+        print(f"\r[bench] round {done}/{total}", end="" if done < total else "\n", file=sys.stderr, flush=True)
+
+    measure(subs, args.rounds, args.steps, progress)
+    r = report(subs, args.rounds, args.steps)
+    print(json.dumps(r) if args.json else render(r))
+    if args.check:
+        missed = r["met"]["issue2"] is False or r["met"]["issue6"] is False
+        if missed:
+            print("check failed: a target was missed", file=sys.stderr)
+            return FAILED
+    return OK

@@ -1,0 +1,105 @@
+"""`montecarlo`: device instances drawn from the datasheet tolerances, simulated in parallel on Dask."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .. import montecarlo as mc
+from .. import tolerances
+from ..errors import OK
+from ..summary import format_table
+
+NAME = "montecarlo"
+HELP = "device instances drawn from the datasheet tolerances, simulated on the bench in parallel on Dask"
+EPILOG = """\
+examples:
+  python -m harness montecarlo --preset ADXL335_typical --n 500 --seed 1 --out mc/
+      500 instances on a LocalCluster of 2 worker processes (the default)
+  python -m harness montecarlo --n 10000 --scheduler tcp://10.0.0.5:8786 --out mc/
+      on an existing Dask cluster (its workers need this repository on
+      PYTHONPATH and the FMUs built: `python build.py build`)
+
+Each instance draws its deviations from the tolerance table (harness/
+tolerances.py, docs/calibration.md): guaranteed min/max figures (ADXL335
+sensitivity, 0 g voltage) as a normal with the limits at +-3 sigma truncated
+at the limits; bare +-bounds (alignment, cross-axis, nonlinearity, tempcos,
+the filter resistor) as uniform.  Instance i uses SeedSequence(seed) child i
+for its deviations and its noise seeds, so the same seed gives the same
+instances and results with any number of workers.  Each instance runs the
+bench (gravity, orientation, supply, ADC) for --duration s; its mean reading
+per axis, in g and in counts, is what the percentiles summarise.  Writes
+DIR/instances.csv, DIR/histogram.png and DIR/summary.json.
+"""
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--preset", default="ADXL335_typical", help="Accelerometer preset the instances spread around (default ADXL335_typical)")
+    p.add_argument("--n", type=int, default=200, help="number of instances (default 200)")
+    p.add_argument("--seed", type=int, default=1, help="seed of the whole campaign (default 1)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--out", type=Path, required=True, help="directory for instances.csv, histogram.png, summary.json")
+    p.add_argument("--gravity", default="Kyiv", help="gravity preset (default Kyiv)")
+    p.add_argument("--orientation", default="z-up", help="named orientation (default z-up)")
+    p.add_argument("--supply", type=float, help="accelerometer supply in V (default: the preset's, else 3.0)")
+    p.add_argument("--adc", help="ArduinoADC preset (default: the UNO's)")
+    p.add_argument("--duration", type=float, default=1.0, help="simulated seconds per instance (default 1)")
+    p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
+    p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/): much faster")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def setup_from_args(args) -> mc.Setup:
+    """The shared bench of every instance, checked like any other run (scenario.Scenario)."""
+    from ..scenario import Scenario, load
+
+    tolerances.family_of(args.preset)  # a preset without tolerances fails before anything starts
+    supply = args.supply
+    if supply is None:  # the preset's own supply (ADXL100x: 5 V), else the ADXL335's 3 V
+        supply = float(load(args.preset, "Accelerometer").values.get("supply_voltage", 3.0))
+    s = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=args.orientation, supply=supply,
+                 adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native)
+    s.check()
+    a = s.arguments()
+    from ..scenario import default_adc
+
+    labels = {"gravity": s.gravity, "orientation": s.orientation, "adc": s.adc or default_adc()}
+    return mc.Setup(args.preset, a["accelerometer"], a["gravity"], a["adc"], s.duration, s.rate, s.native, labels)
+
+
+def render(cam: mc.Campaign) -> str:
+    st = cam.setup
+    where = f"scheduler {cam.scheduler}" if cam.scheduler else f"LocalCluster, {cam.workers} worker process(es)"
+    lines = [f"{cam.n} instances of {st['preset']} (seed {cam.seed}) on {where}: {cam.elapsed_s:.1f} s",
+             f"each: {st['duration']:g} s at {st['rate']:g} Hz{' (native FMUs)' if st['native'] else ''}, "
+             f"orientation {st.get('orientation')}, supply {st['supply']:g} V, gravity {st.get('gravity')}, "
+             f"ADC {st.get('adc')} {st['adc_settings']}", ""]
+    head = ["axis"] + [f"p{v:g}" for v in cam.levels] + [st["preset"], "inside"]
+    for unit, fmt in (("g", "{:.4f}"), ("counts", "{:.2f}")):
+        lines.append(f"mean reading per instance, {unit}:")
+        lines.append(format_table(head, [[a] + [fmt.format(v) for v in cam.percentiles[unit][a]]
+                                         + [fmt.format(cam.typical[unit][a]), "yes" if cam.typical_inside[unit][a] else "NO"]
+                                         for a in cam.percentiles[unit]]))
+        lines.append("")
+    laws = {}
+    for r in cam.tolerances:
+        laws.setdefault(r["law"], []).append(r["quantity"])
+    lines.append("distributions (harness/tolerances.py):")
+    for law, qs in laws.items():
+        lines.append(f"  {law}: {', '.join(qs)}")
+    for k, v in cam.files.items():
+        lines.append(f"wrote {v}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    setup = setup_from_args(args)
+    cam = mc.campaign(setup, args.n, args.seed, workers=args.workers, scheduler=args.scheduler,
+                      progress=not args.no_progress)
+    mc.write_outputs(cam, args.out)
+    if args.json:
+        print(json.dumps({"ok": True, **cam.as_dict()}))
+    else:
+        print(render(cam))
+    return OK

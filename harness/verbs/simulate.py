@@ -1,0 +1,99 @@
+"""`simulate`: run the bench (GravitySource -> Accelerometer -> ArduinoADC) for presets."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .. import plots, scenario
+from ..errors import OK, UserError
+from ..paper import write_series
+from ..scenario import AXES, Scenario
+from ..summary import axis_stats, format_table
+
+NAME = "simulate"
+HELP = "run the bench for a preset, gravity, orientation, supply, duration, rate and seed: CSV, PNG, summary"
+EPILOG = """\
+examples:
+  python -m harness simulate --out out/sim
+      10 s of a typical ADXL335, level, z up, at Kyiv, 3 V, 100 Hz
+  python -m harness simulate --preset ADXL335_paper --gravity Kyiv_paper --duration 300 --out out/paper_sim
+      the paper's 300 s run with its coefficients
+  python -m harness simulate --orientation x-down --supply 3.3 --seed 7 --out out/xdown --json
+      another position and supply; one JSON object on stdout
+
+Writes DIR/simulation.csv (time first, then every output of the three FMUs:
+ax, ay, az, g_local in m/s^2; ax_out.. in g; vx_out.. in V; x_counts.. in
+counts) and DIR/simulation.png (one panel per axis like the paper's Fig. 4),
+and prints mean, std, min and max per axis in g and in counts.  Presets are
+the files in ssp/parameters/ (python -m harness simulate --preset nope lists them).
+"""
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--preset", default="ADXL335_typical", help="Accelerometer preset (default ADXL335_typical)")
+    p.add_argument("--gravity", default="Kyiv", help="GravitySource preset (default Kyiv)")
+    p.add_argument("--orientation", default="z-up", help="z-up, z-down, x-up, x-down, y-up, y-down (default z-up)")
+    p.add_argument("--supply", type=float, default=3.0, help="accelerometer supply in V (default 3.0)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
+    p.add_argument("--rate", type=float, default=100.0, help="samples per second, the communication rate (default 100)")
+    p.add_argument("--seed", type=int, default=1, help="noise seed of the accelerometer; the ADC takes seed + 1 (default 1)")
+    p.add_argument("--adc", help="ArduinoADC preset (default: the ArduinoUNO preset)")
+    p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    p.add_argument("--out", default="out/simulate", help="output directory (default out/simulate)")
+
+
+def summary(series: dict, axes=AXES) -> dict:
+    """Per sensing axis: stats of the reading (g), of the counts and of the voltage."""
+    out = {}
+    for key, pattern in (("g", "a{a}_out"), ("counts", "{a}_counts"), ("volts", "v{a}_out")):
+        out[key] = {a: st.as_dict() for a, st in axis_stats(series, pattern, axes).items()}
+    return out
+
+
+def run(args) -> int:
+    s = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
+                 adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native)
+    s.check()  # every name and value before anything is written
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    series = scenario.run(s, progress=None)
+    csv_path = out / "simulation.csv"
+    png_path = out / "simulation.png"
+    write_series(csv_path, series)
+    vals = scenario.accelerometer_values(s.accelerometer)
+    bits, vref = scenario.adc_settings(s)
+    plots.timeseries(
+        series, png_path,
+        f"{s.accelerometer}, {s.gravity}, {s.orientation}, Vs = {s.supply:g} V: {s.duration:g} s at {s.rate:g} Hz, seed {s.seed}",
+        to_counts=plots.counts_transform(s.supply, vals["sensitivity_nominal"], vals["supply_reference"], vref, bits),
+        axes=scenario.channels(s.accelerometer),
+    )
+    st = summary(series, scenario.channels(s.accelerometer))
+    result = {
+        "ok": True,
+        "scenario": {"preset": s.accelerometer, "gravity": s.gravity, "orientation": s.orientation, "supply_V": s.supply,
+                     "adc": s.adc or scenario.default_adc(), "adc_bits": bits, "vref_V": vref, "duration_s": s.duration,
+                     "rate_hz": s.rate, "seed": s.seed, "native": s.native},
+        "samples": int(len(series["time"])),
+        "axes": list(scenario.channels(s.accelerometer)),
+        "g_local": float(series["g_local"][0]),
+        "summary": st,
+        "files": {"csv": str(csv_path), "png": str(png_path)},
+    }
+    if args.json:
+        print(json.dumps(result))
+        return OK
+    print(f"{s.accelerometer} on {s.gravity} ({result['g_local']:.5f} m/s^2), {s.orientation}, Vs = {s.supply:g} V; "
+          f"{result['samples']} samples at {s.rate:g} Hz, seed {s.seed}")
+    rows = []
+    for a in AXES:
+        if a not in st["g"]:
+            continue
+        g, c = st["g"][a], st["counts"][a]
+        rows.append([a, f"{g['mean']:.5f}", f"{g['std'] * 1000:.3f}", f"{g['min']:.5f}", f"{g['max']:.5f}",
+                     f"{c['mean']:.2f}", f"{c['std']:.2f}", f"{c['min']:.0f}", f"{c['max']:.0f}"])
+    print(format_table(["axis", "mean g", "std mg", "min g", "max g", "mean counts", "std", "min", "max"], rows))
+    print(f"wrote {csv_path} and {png_path}")
+    return OK
