@@ -9,7 +9,7 @@ For every model with a `fmu_src/<package>/model.c`:
      (fmu_src/common/description.py), the Linux x86_64 binary, and the C sources
      listed under SourceFiles so that `fmpy compile` builds it for other platforms.
 Then build/native/KyivBench.ssp: the bench's SSP packed with the native FMUs by
-the SSP packer of the pythonfmu build (issue 3), if that packer is there.
+the packer of the pythonfmu SSP (harness/ssp_pack.py).
 
 Run by build.py (cwd = repo root, the venv's python); importable by the tests.
 """
@@ -21,7 +21,7 @@ import subprocess
 import sys
 import zipfile
 from pathlib import Path
-from typing import Iterable, Optional
+from typing import Iterable
 
 ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
@@ -142,34 +142,11 @@ def build_native_fmu(identifier: str, package: str, dest_dir: Path = NATIVE) -> 
     return fmu
 
 
-def ssp_packer():
-    """The issue-3 SSP packer, if it exists: a function(fmus: dict[str, Path], out: Path) or None."""
-    candidates = []
-    try:
-        candidates.append(importlib.import_module("harness.ssp_pack"))
-    except ImportError:
-        pass
-    step = ROOT / "tools" / "build_steps" / "20_ssp.py"
-    if step.exists():
-        spec = importlib.util.spec_from_file_location("_ssp_step_20", step)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        candidates.append(module)
-    for module in candidates:
-        for name in ("pack_ssp", "pack", "build_ssp"):
-            fn = getattr(module, name, None)
-            if callable(fn):
-                return fn
-    return None
+def build_native_ssp(fmus: dict[str, Path], out: Path) -> Path:
+    """build/native/KyivBench.ssp: the bench's SSD and presets with the native FMUs (issue 3's packer)."""
+    from harness.ssp_pack import pack_ssp  # validates the archive against the SSP 1.0 schemas too
 
-
-def build_native_ssp(fmus: dict[str, Path], out: Path) -> Optional[Path]:
-    """build/native/KyivBench.ssp with the native FMUs, through the issue-3 packer."""
-    pack = ssp_packer()
-    if pack is None:
-        log("no SSP packer yet (harness/ssp_pack.py or tools/build_steps/20_ssp.py): KyivBench.ssp not built")
-        return None
-    return pack(fmus, out)
+    return pack_ssp(fmus, out)
 
 
 def main() -> int:
@@ -182,7 +159,8 @@ def main() -> int:
     if missing:
         log(f"no C equations yet for {', '.join(missing)}")
     else:
-        build_native_ssp(fmus, NATIVE / "KyivBench.ssp")
+        ssp = build_native_ssp(fmus, NATIVE / "KyivBench.ssp")
+        log(f"{ssp.relative_to(ROOT)}: packed and validated")
     return 0
 
 
