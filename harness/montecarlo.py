@@ -124,8 +124,12 @@ def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
         return
     if not 1 <= int(workers) <= 256:
         raise UserError(f"--workers {workers}: expected 1..256 worker processes")
-    cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0)
+    try:
+        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0)
+    except RuntimeError as e:  # the worker processes did not come up (they re-import __main__: see below)
+        raise UserError(f"could not start a LocalCluster of {workers} worker process(es): {e}; a script that "
+                        "runs a campaign must do so under `if __name__ == '__main__':` (workers are spawned)") from None
     c = Client(cluster)
     try:
         yield c
@@ -318,11 +322,12 @@ def _shared_client():
     if _band_client is None:
         cm = client(int(BAND["workers"]), BAND["scheduler"])
         _band_client = (cm, cm.__enter__())
-        atexit.register(_close_shared)
+        atexit.register(close_band_client)
     return _band_client[1]
 
 
-def _close_shared() -> None:
+def close_band_client() -> None:
+    """Close the cluster `compare --band montecarlo` started (also done at exit)."""
     global _band_client
     if _band_client is not None:
         cm, _ = _band_client

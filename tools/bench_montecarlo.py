@@ -1,0 +1,90 @@
+#!/usr/bin/env python3
+"""Monte Carlo on 2 Dask workers against 1, side by side in one run (a benchmark, not a test).
+
+    PYTHONPATH=. .venv/bin/python tools/bench_montecarlo.py [--n 64] [--duration 20] [--rounds 2] [--native]
+
+For each round and each worker count (1, then 2, alternating, so that a
+change in the machine's load hits both alike) it starts a LocalCluster of
+that many single-threaded worker processes, warms every worker (imports,
+FMU extraction) with a short campaign, then times the same campaign: N
+instances of the same preset and seed.  The cluster start is reported
+apart; the speed-up is the median 1-worker time over the median 2-worker
+time.  It also checks that both worker counts gave identical instances
+and results.  The figure depends on what else the machine is doing: run
+it on an idle machine for the number in the README.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from harness import montecarlo as mc  # noqa: E402
+from harness.scenario import Scenario, default_adc  # noqa: E402
+
+
+def setup_for(preset: str, duration: float, rate: float, native: bool) -> mc.Setup:
+    s = Scenario(accelerometer=preset, duration=duration, rate=rate, native=native)
+    s.check()
+    a = s.arguments()
+    return mc.Setup(preset, a["accelerometer"], a["gravity"], a["adc"], duration, rate, native,
+                    {"gravity": s.gravity, "orientation": s.orientation, "adc": default_adc()})
+
+
+def one(workers: int, setup: mc.Setup, warm: mc.Setup, n: int, seed: int) -> dict:
+    t0 = time.perf_counter()
+    with mc.client(workers) as c:
+        started = time.perf_counter() - t0
+        mc.campaign(warm, 2 * workers, seed + 1, progress=False, c=c)  # every worker imports and extracts the FMUs
+        cam = mc.campaign(setup, n, seed, progress=False, c=c)
+    return {"workers": workers, "cluster_start_s": started, "elapsed_s": cam.elapsed_s,
+            "per_instance_ms": 1000.0 * cam.elapsed_s / (n + 1), "results": [r["counts"] for r in cam.instances],
+            "g": [r["g"] for r in cam.instances]}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", default="ADXL335_typical")
+    p.add_argument("--n", type=int, default=64, help="instances per campaign (default 64)")
+    p.add_argument("--duration", type=float, default=20.0, help="simulated seconds per instance (default 20)")
+    p.add_argument("--rate", type=float, default=100.0)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--rounds", type=int, default=2, help="1-worker/2-worker pairs (default 2)")
+    p.add_argument("--native", action="store_true", help="the native FMUs (build/native/)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    a = p.parse_args(argv)
+    setup = setup_for(a.preset, a.duration, a.rate, a.native)
+    warm = setup_for(a.preset, 0.1, a.rate, a.native)
+    runs = []
+    for r in range(a.rounds):
+        for k in (1, 2):
+            res = one(k, setup, warm, a.n, a.seed)
+            runs.append(res)
+            if not a.json:
+                print(f"round {r + 1}, {k} worker(s): {res['elapsed_s']:.2f} s for {a.n} instances "
+                      f"({res['per_instance_ms']:.1f} ms each; cluster start {res['cluster_start_s']:.2f} s)", flush=True)
+    t1 = statistics.median(x["elapsed_s"] for x in runs if x["workers"] == 1)
+    t2 = statistics.median(x["elapsed_s"] for x in runs if x["workers"] == 2)
+    same = all(x["results"] == runs[0]["results"] and x["g"] == runs[0]["g"] for x in runs)
+    load = os.getloadavg()
+    summary = {"n": a.n, "duration_s": a.duration, "rate_hz": a.rate, "native": a.native, "rounds": a.rounds,
+               "cpus": os.cpu_count(), "loadavg_1_5_15": list(load), "median_1_worker_s": t1, "median_2_workers_s": t2,
+               "speedup": t1 / t2, "identical_results": same,
+               "runs": [{k: v for k, v in x.items() if k not in ("results", "g")} for x in runs]}
+    if a.json:
+        print(json.dumps(summary))
+    else:
+        print(f"median: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}x "
+              f"({os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}); "
+              f"results identical across worker counts: {'yes' if same else 'NO'}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
