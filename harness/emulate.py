@@ -194,6 +194,22 @@ class VirtualPort:
         finally:
             os.close(fd)
 
+    def discard(self) -> None:
+        """Drop what was sent but not read (the host closed the port): the next host
+        starts from fresh data, as with a USB-serial adapter."""
+        if self.name is None or self.master is None:
+            return
+        try:
+            fd = os.open(self.name, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        except OSError:
+            return
+        try:
+            termios.tcflush(fd, termios.TCIFLUSH)
+        except termios.error:
+            pass
+        finally:
+            os.close(fd)
+
     def drain(self, timeout: float = DRAIN_S) -> bool:
         """Wait until the host has read everything (a pulled cable loses what is in
         flight; the tests want to know exactly what arrived).  True when drained."""
@@ -277,6 +293,7 @@ class Emulator:
         """The host opened the port: reset, wait the bootloader out, announce."""
         self.session += 1
         self.stats["boots"] += 1
+        self.port.discard()
         if not self._sleep_until(time.monotonic() + self.boot_delay):
             return
         for key in SKETCH_KEYS:
@@ -329,6 +346,8 @@ class Emulator:
         wall0 = 0.0
         while self._stop is None and (self.samples is None or self.sent < self.samples):
             if not self.port.host_connected():
+                if connected:
+                    self.port.discard()
                 connected = False
                 time.sleep(POLL_S)
                 continue
@@ -420,39 +439,63 @@ class BenchStream:
 
 
 class _ChunkedBench:
-    """The three FMUs of the bench kept alive between chunks, so the simulated
-    sensor (filter state, noise generators) goes on from one chunk to the next."""
+    """The bench of harness.bench.simulate, kept alive between chunks so that the
+    simulated sensor (filter state, noise generators) goes on from one chunk to
+    the next.  `bench.simulate` runs a whole duration at once; this follows its
+    timing exactly (tests/test_emulate.py checks sample for sample): k = 0 is
+    the initial point, then every FMU steps h with its inputs held, and the
+    new outputs are passed down the chain (ssp/SystemStructure.ssd's
+    connections) before they are read."""
 
     def __init__(self, scenario) -> None:
+        from . import bench, ssp_pack
         from .fmu import Instance, fmu_path
 
         args = scenario.arguments()
         native = bool(args.get("native"))
         self.h = 1.0 / float(args["rate"])
-        self.g = Instance(fmu_path("GravitySource", native), "gravity", start=args["gravity"])
-        ax, ay, az = self.g.get("ax", "ay", "az")
-        self.a = Instance(fmu_path("Accelerometer", native), "accelerometer",
-                          start={**args["accelerometer"], "ax_in": ax, "ay_in": ay, "az_in": az})
-        vx, vy, vz = self.a.get("vx_out", "vy_out", "vz_out")
-        self.d = Instance(fmu_path("ArduinoADC", native), "adc", start={**args["adc"], "vx_in": vx, "vy_in": vy, "vz_in": vz})
-        self._counts = lambda: self.d.get("x_counts", "y_counts", "z_counts")
+        conns = ssp_pack.connections()
+        names = list(ssp_pack.components())
+        order: list[str] = []
+        while len(order) < len(names):  # each component after those that feed it
+            ready = [c for c in names if c not in order and {s for s, _, e, _ in conns if e == c} <= set(order)]
+            if not ready:
+                raise RuntimeError("ssp/SystemStructure.ssd has a loop: the bench must be a chain")
+            order.extend(ready)
+        self.nodes = []  # (instance, input names, [(upstream index, output name)], real outputs)
+        index: dict[str, int] = {}
+        for name in order:
+            start = bench.resolve(args[name], bench.COMPONENTS[name])
+            feeds = [(s, sc, ec) for s, sc, e, ec in conns if e == name]
+            for s, sc, ec in feeds:  # initialised on the upstream outputs: the chain starts settled
+                start[ec] = self.nodes[index[s]][0].get(sc)[0]
+            inst = Instance(fmu_path(bench.COMPONENTS[name], native), name, start=start)
+            index[name] = len(self.nodes)
+            self.nodes.append((inst, [ec for _, _, ec in feeds], [(index[s], sc) for s, sc, _ in feeds]))
+        self.adc = self.nodes[index["adc"]][0]
+        self._first = True
+
+    def _counts(self):
+        return self.adc.get("x_counts", "y_counts", "z_counts")
 
     def next(self, n: int) -> np.ndarray:
         out = np.empty((n, 3), dtype=np.int64)
-        g, a, d, h = self.g, self.a, self.d, self.h
-        get_f = g.getter(["ax", "ay", "az"])
-        set_a = a.setter(["ax_in", "ay_in", "az_in"])
-        get_v = a.getter(["vx_out", "vy_out", "vz_out"])
-        set_d = d.setter(["vx_in", "vy_in", "vz_in"])
-        for i in range(n):
-            out[i] = self._counts()
-            g.step(h)
-            set_a(get_f())
-            a.step(h)
-            set_d(get_v())
-            d.step(h)
+        i = 0
+        if self._first and n > 0:
+            out[0] = self._counts()
+            self._first, i = False, 1
+        h = self.h
+        setters = [(inst.setter(ins) if ins else None, [(self.nodes[j][0], sc) for j, sc in src])
+                   for inst, ins, src in self.nodes]
+        for k in range(i, n):
+            for inst, _, _ in self.nodes:
+                inst.step(h)
+            for set_in, src in setters:
+                if set_in is not None:
+                    set_in([up.get(sc)[0] for up, sc in src])
+            out[k] = self._counts()
         return out
 
     def close(self) -> None:
-        for inst in (self.d, self.a, self.g):
+        for inst, _, _ in reversed(self.nodes):
             inst.close()

@@ -259,3 +259,30 @@ def _wait_rows(path: Path, n: int, proc, timeout: float = 20) -> None:
             pass
         time.sleep(0.05)
     raise AssertionError(f"fewer than {n} rows in {path} after {timeout} s")
+
+
+def test_emulate_log_compare_the_logged_means_are_the_simulated_ones(tmp_path, emulator):
+    """The emulator streams the bench of a scenario from sample 0 (the UNO resets on
+    open); `compare` runs the model for the log's metadata (device -> preset,
+    supply, ADC) over the same 200 samples with the same seed: the same means."""
+    if not (ROOT / "harness" / "verbs" / "compare.py").exists():
+        pytest.skip("the compare verb is not in this tree")
+    emu = emulator("--speed", "10", "--boot-delay", "0.2", "--preset", "ADXL335_typical", "--supply", "3.0",
+                   "--orientation", "z-up", "--seed", "1")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--samples", "200", "--orientation", "z-up")
+    assert r.returncode == 0 and s["rows"] == 200, r.stderr
+    sent = [as_tuple(x)[1:] for x in sent_rows(emu.sent())[:200]]
+    sent_means = {a: sum(row[i] for row in sent) / 200 for i, a in enumerate("xyz")}
+    c = subprocess.run(HARNESS + ["compare", str(out), "--json", "--duration", "2", "--rate", "100", "--seed", "1"],
+                       cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
+    assert c.returncode == 0, c.stderr
+    res = json.loads(c.stdout)
+    assert res["rows"] == 200 and res["problems"] == []
+    st = res["settings"]
+    assert (st["preset"], st["supply"], st["adc_bits"], st["vref"]) == ("ADXL335_typical", 3.0, 10, 5.0)
+    (group,) = res["groups"]
+    assert group["orientation"] == "z-up" and group["n_rows"] == 200
+    for ax in group["axes"]:
+        assert ax["counts_mean"] == pytest.approx(sent_means[ax["axis"]], rel=1e-12)  # the log holds what was sent
+        assert ax["model_counts"] == pytest.approx(ax["counts_mean"], rel=1e-12)  # and the model says the same
