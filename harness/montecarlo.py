@@ -310,7 +310,13 @@ _band_client = None
 
 def configure_band(n: Optional[int] = None, seed: Optional[int] = None, workers: Optional[int] = None,
                    scheduler: Optional[str] = None) -> None:
-    """Settings of `compare --band montecarlo` (None keeps the default)."""
+    """Settings of `compare --band montecarlo` (None keeps the default; compare's --mc-* options)."""
+    if n is not None and not 1 <= int(n) <= MAX_INSTANCES:
+        raise UserError(f"--mc-n {n}: expected 1..{MAX_INSTANCES} instances")
+    if workers is not None and not 1 <= int(workers) <= 256:
+        raise UserError(f"--mc-workers {workers}: expected 1..256 worker processes")
+    if seed is not None and not 0 <= int(seed) <= MAX_SEED:
+        raise UserError(f"seed {seed}: expected an integer 0..{MAX_SEED}")
     for k, v in (("n", n), ("seed", seed), ("workers", workers), ("scheduler", scheduler)):
         if v is not None:
             BAND[k] = v

@@ -7,6 +7,7 @@ import csv
 import json
 import logging
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -187,9 +188,9 @@ def test_compare_band_montecarlo(tmp_path, capsys):
     with logfile.Writer(log, {"device": "ADXL335", "supply": 3.0, "orientation": "x-up"}) as w:
         for t, x, y, z in zip(series["time"], series["x_counts"], series["y_counts"], series["z_counts"]):
             w.row(t, x, y, z)
-    mc.configure_band(n=N, workers=1)
     try:
-        assert main(["compare", str(log), "--band", "montecarlo", "--duration", "1", "--json"]) == 0
+        assert main(["compare", str(log), "--band", "montecarlo", "--duration", "1", "--json",
+                     "--mc-n", str(N), "--mc-workers", "1"]) == 0
     finally:
         mc.close_band_client()
     d = json.loads(capsys.readouterr().out)
@@ -200,3 +201,10 @@ def test_compare_band_montecarlo(tmp_path, capsys):
         assert a["band_lo_counts"] < a["band_hi_counts"]
         assert a["in_band"] is True  # a typical device lies in the band of its own family
     assert band["members"]["p0.5"]["x"] == band["lo"]["x"] and band["members"]["p99.5"]["x"] == band["hi"]["x"]
+
+
+def test_docs_carry_the_current_table():
+    """docs/calibration.md's copy of the tolerance table is what `python -m harness.tolerances` writes."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "calibration.md").read_text()
+    table = text.split(tolerances.DOCS_BEGIN, 1)[1].split(tolerances.DOCS_END, 1)[0].strip()
+    assert table == tolerances.markdown(), "run `python -m harness.tolerances` to update docs/calibration.md"

@@ -44,6 +44,9 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
     p.add_argument("--check", action="store_true", help="exit 1 when a measured mean lies outside the band")
+    p.add_argument("--mc-n", type=int, help="--band montecarlo: device instances (default 200)")
+    p.add_argument("--mc-workers", type=int, help="--band montecarlo: LocalCluster worker processes (default 2)")
+    p.add_argument("--mc-scheduler", metavar="ADDRESS", help="--band montecarlo: an existing Dask scheduler instead")
 
 
 def _f(x, fmt="{:.4f}") -> str:
@@ -102,6 +105,10 @@ def render(c: cmp.Comparison) -> str:
 
 
 def run(args) -> int:
+    if args.band == "montecarlo":
+        from .. import montecarlo
+
+        montecarlo.configure_band(n=args.mc_n, workers=args.mc_workers, scheduler=args.mc_scheduler)
     c = cmp.compare(
         args.log, preset=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
         adc_bits=args.adc_bits, vref=args.vref, band=args.band, duration=args.duration, rate=args.rate,
