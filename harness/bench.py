@@ -25,8 +25,14 @@ sample after the transient carries the same random numbers in all three.
 """
 from __future__ import annotations
 
+import contextlib
 import io
+import json
 import math
+import os
+import subprocess
+import sys
+import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,7 +48,8 @@ Values = Union[None, str, Mapping[str, object], presets.Preset]
 
 # component name in the SSD -> FMU model identifier
 COMPONENTS = {"gravity": "GravitySource", "accelerometer": "Accelerometer", "adc": "ArduinoADC"}
-SSP = Path(__file__).resolve().parent.parent / "build" / "KyivBench.ssp"
+ROOT = Path(__file__).resolve().parent.parent
+SSP = ROOT / "build" / "KyivBench.ssp"
 
 
 def resolve(values: Values, component: str) -> dict:
@@ -263,10 +270,15 @@ def run_ssp_fmpy(
     for comp, vals in values.items():
         for k, v in vals.items():
             ps.parameters.append(Parameter(name=f"{comp}.{k}", value=v))  # typed: fmpy's Boolean test is value != 0
+    logged = io.StringIO()  # fmpy's default logger prints what the FMUs log
     try:
-        rows = simulate_ssp(str(ssp_path), stop_time=stop_time, step_size=step, parameter_set=ps)
+        with contextlib.redirect_stdout(logged):
+            rows = simulate_ssp(str(ssp_path), stop_time=stop_time, step_size=step, parameter_set=ps)
     except KeyError as e:
         raise UserError(f"{ssp_path.name}: a parameter names no variable of its FMU: {e}") from None
+    except Exception as e:  # fmpy's FMICallException
+        said = " | ".join(ln.strip() for ln in logged.getvalue().splitlines() if ln.strip())
+        raise UserError(f"fmpy could not run {ssp_path.name}: {e} ({said or 'the FMUs logged nothing'})") from None
     rows = rows[:n]  # fmpy steps while time < stop_time with a float sum: sometimes once more
     out: dict[str, np.ndarray] = {"time": np.asarray(rows["time"], dtype=float) + step}
     for comp, conn, typ in _outputs_dict(_ssp_components(ssp_path)):
@@ -283,25 +295,60 @@ def run_ssp_libcosim(
 ) -> dict[str, np.ndarray]:
     """The SSP in libcosim (libcosimpy), which applies the SSD's .ssv bindings itself;
     `parameter_sets` (component -> values) are set as initial values on top.
-    Samples at t = h .. N h (see the module doc)."""
+    Samples at t = h .. N h (see the module doc).
+
+    libcosim runs in a child process: an FMU that reports an error makes it
+    throw in a worker thread, which ends the whole process (std::terminate);
+    here that becomes a UserError carrying libcosim's message.
+    """
+    ssp_path = Path(ssp_path).resolve()
+    _steps(stop_time, 1.0 / step)
+    overrides = _overrides(ssp_path, parameter_sets)
+    with tempfile.TemporaryDirectory(prefix="adxl_libcosim_") as tmp:
+        out = Path(tmp) / "result.npz"
+        job = {"ssp": str(ssp_path), "overrides": overrides, "stop_time": stop_time, "step": step, "out": str(out)}
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+        proc = subprocess.run(
+            [sys.executable, "-c", "from harness.bench import _libcosim_child; _libcosim_child()"],
+            input=json.dumps(job), capture_output=True, text=True, cwd=ROOT, env=env,
+        )
+        if proc.returncode != 0 or not out.exists():
+            lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+            said = [ln for ln in lines if "error" in ln.lower() or "what()" in ln] or lines[-3:]
+            raise UserError(f"libcosim failed on {ssp_path.name} (exit {proc.returncode}): " + " | ".join(said[-4:]))
+        with np.load(out) as data:
+            return {k: data[k] for k in data.files}
+
+
+def _libcosim_child() -> None:
+    """The child's side of run_ssp_libcosim: a JSON job on stdin, the series to an .npz file."""
+    job = json.loads(sys.stdin.read())
+    try:
+        series = _libcosim_here(Path(job["ssp"]), job["overrides"], float(job["stop_time"]), float(job["step"]))
+    except UserError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(3)
+    np.savez(job["out"], **series)
+
+
+def _libcosim_here(ssp_path: Path, overrides: dict, stop_time: float, step: float) -> dict[str, np.ndarray]:
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy._internal import get_last_error_message
 
-    ssp_path = Path(ssp_path)
     n = _steps(stop_time, 1.0 / step)
     step_ns = int(round(step * 1e9))
-    overrides = _overrides(ssp_path, parameter_sets)
     log_output_level(CosimLogLevel.ERROR)
     try:
-        ex = CosimExecution.from_ssp_file(str(ssp_path.resolve()), step_size=step_ns)
+        ex = CosimExecution.from_ssp_file(str(ssp_path), step_size=step_ns)
     except AssertionError:
         raise UserError(f"libcosim could not load {ssp_path}: {get_last_error_message()}") from None
+    comps = _ssp_components(ssp_path)
     index = {}
     variables = {}
-    for name in _ssp_components(ssp_path):
+    for name in comps:
         i = ex.slave_index_from_instance_name(name)
         index[name] = i
         variables[name] = {v.name.decode(): v for v in ex.slave_variables(i)}
@@ -314,13 +361,13 @@ def run_ssp_libcosim(
         for k, v in vals.items():
             desc = variables[name].get(k)
             if desc is None:
-                raise UserError(f"{name}: {ssp_path.name}'s FMU has no variable {k!r}")
+                raise UserError(f"{name}: {ssp_path.name}'s {Path(comps[name]['source']).name} has no variable {k!r}")
             fn, cast = setters[desc.type]
             if not fn(index[name], desc.reference, cast(v)):
                 raise UserError(f"libcosim refused {name}.{k} = {v!r}: {get_last_error_message()}")
     obs = CosimObserver.create_time_series()
     ex.add_observer(obs)
-    outs = _outputs_dict(_ssp_components(ssp_path))
+    outs = _outputs_dict(comps)
     for comp, conn, typ in outs:
         vt = CosimVariableType.INTEGER if typ == "Integer" else CosimVariableType.REAL
         obs.start_time_series(index[comp], variables[comp][conn].reference, vt)
@@ -332,8 +379,7 @@ def run_ssp_libcosim(
         # from step 1: libcosimpy's reader drops a sample when step 0 is in the window
         t_ns, _steps_read, vals = read(index[comp], variables[comp][conn].reference, from_step=1, sample_count=n)
         if len(vals) != n:
-            raise RuntimeError(f"libcosim returned {len(vals)} samples of {comp}.{conn}, expected {n}")
+            raise UserError(f"libcosim returned {len(vals)} samples of {comp}.{conn}, expected {n}")
         out.setdefault("time", np.asarray(t_ns, dtype=float) * 1e-9)
         out[conn] = np.asarray(vals, dtype=np.int64 if typ == "Integer" else float)
-    del ex  # frees the FMU instances now, not at some later garbage collection
     return out

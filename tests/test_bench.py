@@ -209,3 +209,11 @@ def test_engine_overrides_take_presets_and_refuse_unknown_components():
     with pytest.raises(UserError) as e:
         bench.run_ssp_libcosim(parameter_sets={"adc": {"bitz": 12}}, stop_time=0.1)
     assert "bitz" in str(e.value)
+
+
+@pytest.mark.parametrize("engine", [bench.run_ssp_fmpy, bench.run_ssp_libcosim])
+def test_an_fmu_error_in_an_engine_is_a_user_error_with_the_fmus_message(engine):
+    """libcosim would end the process (it throws in a worker thread): it runs in a child process."""
+    with pytest.raises(UserError) as e:
+        engine(parameter_sets={"accelerometer": {"sensitivity_x": 0.0}}, stop_time=0.1)
+    assert "sensitivity_x = 0.0 is out of range" in str(e.value)
