@@ -286,3 +286,26 @@ def test_emulate_log_compare_the_logged_means_are_the_simulated_ones(tmp_path, e
     for ax in group["axes"]:
         assert ax["counts_mean"] == pytest.approx(sent_means[ax["axis"]], rel=1e-12)  # the log holds what was sent
         assert ax["model_counts"] == pytest.approx(ax["counts_mean"], rel=1e-12)  # and the model says the same
+
+
+def test_the_wiring_docs_numbers():
+    """docs/wiring.md's table of counts at rest and its reading of the paper's counts,
+    recomputed from the ratiometric model (300 mV/g at 3 V) and the ADC's transfer."""
+    import math
+    import re
+
+    text = (ROOT / "docs" / "wiring.md").read_text(encoding="utf-8")
+    rows = re.findall(r"\| (3\.\d) V[^|]*\| (?:AVcc|AREF =) (\d\.\d) V \| (\d+) \| (\d+) \|", text)
+    assert len(rows) == 3
+    for vs, vref, c0, c1 in rows:
+        vs, vref = float(vs), float(vref)
+        s = 0.300 * vs / 3.0
+        assert int(c0) == math.floor(vs / 2 * 1024 / vref)
+        assert int(c1) == math.floor((vs / 2 + s) * 1024 / vref)
+    for vs, quoted in ((3.0, "X 0.344 g, Y 0.327 g,\nZ 1.615 g, a static vector of 1.683 g"),
+                       (3.3, "X -0.142 g, Y -0.157 g, Z 1.013 g, a vector of 1.035 g")):
+        g = [(c * 5.0 / 1023 - vs / 2) / (0.3 * vs / 3.0) for c in (328, 327, 406)]
+        mag = math.sqrt(sum(v * v for v in g))
+        nums = [float(v) for v in re.findall(r"-?\d+\.\d+", quoted)]
+        assert nums == [round(v, 3) for v in g] + [round(mag, 3)]
+        assert " ".join(quoted.split()) in " ".join(text.split())
