@@ -1,0 +1,47 @@
+"""`python -m harness bench`: it runs and its JSON has the fields (timings are never asserted)."""
+from __future__ import annotations
+
+import math
+
+from harness.fmu import BUILD
+
+from cli_helpers import clean_error, harness, one_json
+
+FIELDS = ("name", "kind", "path", "do_step_us", "do_step_bare_us", "set_step_get_us", "do_step_vs_empty",
+          "set_step_get_vs_empty", "do_step_us_rounds", "set_step_get_us_rounds")
+
+
+def test_bench_json_has_every_built_fmu_and_the_ratios():
+    p = harness("bench", "--rounds", "2", "--steps", "50", "--json")
+    assert p.returncode == 0, p.stderr
+    r = one_json(p)
+    names = [f["name"] for f in r["fmus"]]
+    expected = ["Accelerometer", "GravitySource", "ArduinoADC", "Empty"]
+    expected += [f"native/{x.stem}" for x in sorted((BUILD / "native").glob("*.fmu"))]
+    assert names == expected
+    for f in r["fmus"]:
+        for k in FIELDS:
+            assert k in f, k
+        assert len(f["do_step_us_rounds"]) == 2
+        assert all(x > 0 and math.isfinite(x) for x in f["do_step_us_rounds"] + f["set_step_get_us_rounds"])
+    empty = next(f for f in r["fmus"] if f["name"] == "Empty")
+    assert empty["do_step_vs_empty"] == 1.0 and empty["kind"] == "reference"
+    acc = next(f for f in r["fmus"] if f["name"] == "Accelerometer")
+    assert r["ratios"]["accelerometer_vs_empty_set_step_get"] == acc["set_step_get_vs_empty"]
+    assert acc["set_step_get_vs_empty"] == acc["set_step_get_us"] / empty["set_step_get_us"]
+    native = r["ratios"]["native_vs_pythonfmu"]
+    assert sorted(native) == sorted(n.split("/")[1] for n in names if n.startswith("native/"))
+    assert r["targets"] == {"issue2_accelerometer_vs_empty_set_step_get_max": 2.0,
+                            "issue6_native_vs_pythonfmu_do_step_max": 0.1}
+    assert isinstance(r["met"]["issue2"], bool)
+
+
+def test_bench_text_and_errors():
+    p = harness("bench", "--rounds", "1", "--steps", "20", "--only", "Accelerometer")
+    assert p.returncode == 0, p.stderr
+    assert "Accelerometer" in p.stdout and "Empty" in p.stdout and "set+step+get" in p.stdout
+    assert "GravitySource" not in p.stdout
+    clean_error(harness("bench", "--only", "Nope"), 3, "Nope", "Accelerometer")
+    clean_error(harness("bench", "--rounds", "0"), 3, "--rounds")
+    h = harness("bench", "--help")
+    assert h.returncode == 0 and "examples:" in h.stdout
