@@ -17,6 +17,7 @@ rewrites docs/presets.md, the table of every preset number with its source.
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +48,7 @@ class Preset:
     description: str = ""
     types: dict[str, str] = field(default_factory=dict)  # variable name -> Real, Integer or Boolean
     path: Optional[Path] = None
+    notes: str = ""  # the file's leading comment: how the numbers were derived
 
 
 def _bool(text: str, where: str) -> bool:
@@ -122,7 +124,14 @@ def parse(data: Union[bytes, str], origin: str) -> Preset:
                     component = child.get("component")
     if component is not None and component not in COMPONENTS:
         raise UserError(f"{origin}: component {component!r} is not one of {', '.join(COMPONENTS)}")
-    return Preset(name, component, values, sources, root.get("description", ""), types)
+    return Preset(name, component, values, sources, root.get("description", ""), types, None, _notes(data))
+
+
+def _notes(data: Union[bytes, str]) -> str:
+    """The comments before the root element (ElementTree keeps only those inside it)."""
+    text = data.decode("utf-8", "replace") if isinstance(data, bytes) else data
+    head = text[: max(text.find("<ssv:ParameterSet"), 0)]
+    return " ".join(" ".join(m.split()) for m in re.findall(r"<!--(.*?)-->", head, re.S))
 
 
 def _files() -> dict[str, Path]:
@@ -130,10 +139,11 @@ def _files() -> dict[str, Path]:
 
 
 def names() -> list[str]:
-    """Every preset, sorted by component (Accelerometer, GravitySource, ArduinoADC) then name."""
+    """Every preset, sorted by component (Accelerometer, GravitySource, ArduinoADC), a *_typical first, then by name."""
     order = {c: i for i, c in enumerate(COMPONENTS)}
     found = [load(n) for n in _files()]
-    return [p.name for p in sorted(found, key=lambda p: (order.get(p.component, len(order)), p.name))]
+    key = lambda p: (order.get(p.component, len(order)), not p.name.endswith("_typical"), p.name)  # noqa: E731
+    return [p.name for p in sorted(found, key=key)]
 
 
 def path(name: str) -> Path:
@@ -151,7 +161,7 @@ def load(name: str) -> Preset:
         raise UserError(f"{p}: the parameter set is named {preset.name!r}, the file {name!r}: they must agree")
     if preset.component is None:
         raise UserError(f"{p}: no '{ANNOTATION_TYPE}' annotation says which FMU the preset is for")
-    return Preset(preset.name, preset.component, preset.values, preset.sources, preset.description, preset.types, p)
+    return Preset(preset.name, preset.component, preset.values, preset.sources, preset.description, preset.types, p, preset.notes)
 
 
 def for_component(component: str) -> list[str]:
@@ -192,7 +202,8 @@ def render_docs() -> str:
     for name in names():
         p = load(name)
         d = defs[p.component]
-        out += [f"## {name} ({p.component})", "", p.description + ".", "", "| variable | value | unit | source |", "|---|---:|---|---|"]
+        out += [f"## {name} ({p.component})", "", f"{p.description}. {p.notes}".strip(), ""]
+        out += ["| variable | value | unit | source |", "|---|---:|---|---|"]
         for var, value in p.values.items():
             unit = d.var(var).unit if var in d.names() else "?"
             src = p.sources.get(var, "(none)").replace("|", "\\|")
