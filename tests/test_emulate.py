@@ -256,3 +256,79 @@ def test_the_link_must_not_replace_a_file(tmp_path):
                        timeout=60)
     assert r.returncode == 3 and "not a symlink" in r.stderr
     assert f.read_text() == "keep me"
+
+
+# -- the sketch itself, built for this PC against a minimal Arduino API ------------------
+ARDUINO_H = r"""
+#pragma once
+#include <cstdint>
+#include <cstdio>
+typedef uint8_t byte;
+struct __FlashStringHelper;
+#define F(s) (reinterpret_cast<const __FlashStringHelper *>(s))
+enum { A0 = 14, A1, A2, EXTERNAL = 0, DEFAULT = 1 };
+unsigned long micros();
+unsigned long millis();
+int analogRead(uint8_t pin);
+void analogReference(uint8_t mode);
+struct SerialPort {
+  void begin(unsigned long) {}
+  void print(const __FlashStringHelper *s) { fputs(reinterpret_cast<const char *>(s), stdout); }
+  void print(const char *s) { fputs(s, stdout); }
+  void print(char c) { fputc(c, stdout); }
+  void print(int v) { printf("%d", v); }
+  void print(unsigned int v) { printf("%u", v); }
+  void print(unsigned long v) { printf("%lu", v); }
+  template <class T> void println(T v) { print(v); fputs("\r\n", stdout); }
+};
+extern SerialPort Serial;
+"""
+
+MAIN_CPP = r"""
+#include "Arduino.h"
+#include <cstdlib>
+SerialPort Serial;
+static unsigned long now_us = 0;  // a fake clock: every call costs a little time, a conversion 112 us
+unsigned long micros() { return now_us += 4; }
+unsigned long millis() { return now_us / 1000; }
+int analogRead(uint8_t pin) { now_us += 112; return 300 + 40 * (pin - A0) + (int)(now_us / 1000 % 7); }
+void analogReference(uint8_t) {}
+void setup();
+void loop();
+int main(int argc, char **argv) {
+  unsigned long end_us = strtoul(argv[1], 0, 10);
+  setup();
+  while (now_us < end_us) loop();
+  return 0;
+}
+"""
+
+
+def test_the_sketch_builds_and_prints_what_the_logger_reads(tmp_path):
+    import shutil
+
+    cxx = shutil.which("g++")
+    if cxx is None:
+        pytest.skip("no C++ compiler")
+    (tmp_path / "Arduino.h").write_text(ARDUINO_H)
+    (tmp_path / "main.cpp").write_text(MAIN_CPP)
+    exe = tmp_path / "sketch"
+    subprocess.run([cxx, "-std=c++11", "-Wall", "-Werror", "-I", str(tmp_path), "-include", "Arduino.h",
+                    "-x", "c++", str(SKETCH), "-x", "c++", str(tmp_path / "main.cpp"), "-o", str(exe)],
+                   check=True, capture_output=True, timeout=120)
+    out = subprocess.run([str(exe), "1005000"], capture_output=True, timeout=30, check=True).stdout
+    assert out.endswith(b"\r\n") and out.count(b"\n") == out.count(b"\r\n")
+    lines = out.decode().split("\r\n")[:-1]
+    # the announcement, key for key what the emulator sends (the values are the sketch's defaults)
+    meta = [logfile.parse_metadata(x) for x in lines[: len(em.SKETCH_KEYS)]]
+    assert [k for k, _ in meta] == list(em.SKETCH_KEYS)
+    assert dict(meta) == {"device": "ADXL335", "adc_bits": "10", "vref": "5.0", "supply": "3.3",
+                          "rate_hz": str(em.DEFAULT_RATE_HZ), "firmware": em.FIRMWARE}
+    header = lines[len(em.SKETCH_KEYS)]
+    assert header == em.SKETCH_HEADER
+    rows = [logfile.parse_row(x, i, logfile.parse_header(header), 1023) for i, x in enumerate(lines[7:])]
+    assert all(isinstance(r, logfile.Row) for r in rows)
+    assert len(rows) == 101  # 1.005 s at 100 Hz: samples at 0, 10, ..., 1000 ms
+    steps = [round((b.t_s - a.t_s) * 1000) for a, b in zip(rows, rows[1:])]
+    assert set(steps) <= {9, 10, 11} and sum(steps) in range(995, 1006)
+    assert all(300 <= r.x < 307 and 340 <= r.y < 347 and 380 <= r.z < 387 for r in rows)
