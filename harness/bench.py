@@ -20,8 +20,10 @@ The SSP engines are Jacobi masters (fmpy: inputs from the previous
 communication point, all connectors starting at 0; libcosim the same after
 its initialisation), so their ADC sees the accelerometer one step late and
 their first few samples are a start-up transient; they return the samples
-at the ends of steps 1 .. N (t = h .. N h).  With the same seeds every
-sample after the transient carries the same random numbers in all three.
+at the ends of steps 1 .. N (t = h .. N h).  With the same seeds, fmpy
+and libcosim give the same samples after the transient (the same draws at
+each step); the Python chain pairs the accelerometer's draw of a step with
+the ADC's draw of the same step, the engines with the ADC's next one.
 """
 from __future__ import annotations
 
