@@ -61,6 +61,15 @@ def _cleanup() -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
+class SavedState:
+    """An FMU state handle and the time it was taken at (None when unknown)."""
+
+    __slots__ = ("handle", "time")
+
+    def __init__(self, handle, time):
+        self.handle, self.time = handle, time
+
+
 class Instance:
     """One FMU instance in step mode, addressed by variable names.
 
@@ -170,20 +179,25 @@ class Instance:
         self.time += h
 
     # -- state ----------------------------------------------------------------
-    def get_state(self):
-        return self._call("fmi2GetFMUstate", self._slave.getFMUstate)
+    def get_state(self) -> "SavedState":
+        """The FMU state (fmi2GetFMUstate) with the communication point it was taken at."""
+        return SavedState(self._call("fmi2GetFMUstate", self._slave.getFMUstate), self.time)
 
-    def set_state(self, state) -> None:
-        self._call("fmi2SetFMUstate", self._slave.setFMUstate, state)
+    def set_state(self, state: "SavedState") -> None:
+        """Restore a state; the next step starts at the time it was taken (if known)."""
+        self._call("fmi2SetFMUstate", self._slave.setFMUstate, state.handle)
+        if state.time is not None:
+            self.time = state.time
 
-    def free_state(self, state) -> None:
-        self._call("fmi2FreeFMUstate", self._slave.freeFMUstate, state)
+    def free_state(self, state: "SavedState") -> None:
+        self._call("fmi2FreeFMUstate", self._slave.freeFMUstate, state.handle)
 
-    def serialize(self, state) -> bytes:
-        return bytes(self._call("fmi2SerializeFMUstate", self._slave.serializeFMUstate, state))
+    def serialize(self, state: "SavedState") -> bytes:
+        return bytes(self._call("fmi2SerializeFMUstate", self._slave.serializeFMUstate, state.handle))
 
-    def deserialize(self, data: bytes):
-        return self._call("fmi2DeSerializeFMUstate", self._slave.deSerializeFMUstate, bytes(data))
+    def deserialize(self, data: bytes) -> "SavedState":
+        """A state from bytes; it does not carry a time, so the instance's clock stays."""
+        return SavedState(self._call("fmi2DeSerializeFMUstate", self._slave.deSerializeFMUstate, bytes(data)), None)
 
     @property
     def raw(self) -> FMU2Slave:
