@@ -8,8 +8,9 @@ change in the machine's load hits both alike) it starts a LocalCluster of
 that many single-threaded worker processes, warms every worker (imports,
 FMU extraction) with a short campaign, then times the same campaign: N
 instances of the same preset and seed.  The cluster start is reported
-apart; the speed-up is the median 1-worker time over the median 2-worker
-time.  It also checks that both worker counts gave identical instances
+apart; the speed-up is the median over the rounds of each round's 1-worker
+time over its 2-worker time (the pair runs back to back, under about the
+same load).  It also checks that both worker counts gave identical instances
 and results.  The figure depends on what else the machine is doing: run
 it on an idle machine for the number in the README.
 """
@@ -71,16 +72,20 @@ def main(argv=None) -> int:
                       f"({res['per_instance_ms']:.1f} ms each; cluster start {res['cluster_start_s']:.2f} s)", flush=True)
     t1 = statistics.median(x["elapsed_s"] for x in runs if x["workers"] == 1)
     t2 = statistics.median(x["elapsed_s"] for x in runs if x["workers"] == 2)
+    # each round's pair ran back to back, under about the same load: its ratio is the fair figure
+    ratios = [runs[2 * r]["elapsed_s"] / runs[2 * r + 1]["elapsed_s"] for r in range(a.rounds)]
+    speedup = statistics.median(ratios)
     same = all(x["results"] == runs[0]["results"] and x["g"] == runs[0]["g"] for x in runs)
     load = os.getloadavg()
     summary = {"n": a.n, "duration_s": a.duration, "rate_hz": a.rate, "native": a.native, "rounds": a.rounds,
                "cpus": os.cpu_count(), "loadavg_1_5_15": list(load), "median_1_worker_s": t1, "median_2_workers_s": t2,
-               "speedup": t1 / t2, "identical_results": same,
+               "speedup": speedup, "round_speedups": ratios, "identical_results": same,
                "runs": [{k: v for k, v in x.items() if k not in ("results", "g")} for x in runs]}
     if a.json:
         print(json.dumps(summary))
     else:
-        print(f"median: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}x "
+        print(f"median: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s; speed-up (median of the rounds' "
+              f"{', '.join(f'{r:.2f}' for r in ratios)}) {speedup:.2f}x "
               f"({os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}); "
               f"results identical across worker counts: {'yes' if same else 'NO'}")
     return 0 if same else 1
