@@ -548,6 +548,9 @@ def calibrate(paths: Sequence, out: Optional[Path] = None, preset=None, gravity=
     st = settings_for(logs, preset, gravity, latitude, height, supply, adc_bits, vref)
     positions = positions_from_logs(logs, orientation, skip_s)
     cal = fit(positions, st, magnitude_tolerance)
+    for log in logs:  # bad lines are skipped, never silently: each is named
+        for prob in log.problems:
+            cal.warnings.append(f"{log.path}: skipped {prob}")
     if out is not None:
         write_ssv(cal, Path(out), [str(p) for p in paths])
     return cal

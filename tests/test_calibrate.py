@@ -205,3 +205,13 @@ def test_unknown_orientation_names_the_line(tmp_path):
         w.row(0.01, 306, 306, 368, "sideways")
     with pytest.raises(UserError, match=r"o.csv, line 4: unknown orientation 'sideways'"):
         calibrate.calibrate([p])
+
+
+def test_bad_lines_are_skipped_and_named(session_log, tmp_path):
+    lines = session_log.read_text().splitlines()
+    lines[99] = "12.5,306,x,368,z-up"  # line 100 of the file
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    c = calibrate.calibrate([bad])
+    assert any("skipped line 100: non-numeric" in w for w in c.warnings), c.warnings
+    assert sum(p.rows for p in c.positions) == 6 * REPEATS * int(SECONDS * RATE) - 1
