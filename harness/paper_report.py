@@ -6,6 +6,10 @@ from typing import Optional
 
 from . import eq4
 from .paper import ERROR_DEFINITIONS, PAPER_FIG4, PAPER_GRAVITY_KYIV, PAPER_MODEL, TABLES, Study
+
+# ADXL335 datasheet (PAPER.md "Other ADXL335 datasheet facts"): the bandwidth without an
+# external capacitor, for the note on the paper's Fig. 4
+NO_CAP_BANDWIDTH = {"x": 1600.0, "y": 1600.0, "z": 550.0}  # Hz
 from .summary import markdown_table, no_negative_zero
 
 G_N = 9.80665
@@ -188,12 +192,22 @@ def render(study: Study) -> str:
     add("'eq. 3 by hand' is the paper's eq. 3 written out, settled and without noise, read with the nominal "
         "sensitivity: `(u_i + sum_j (N_ij + k_ij) u_j + B_i)(1 + dK/K)`. With the paper's coefficients: "
         "B = 0.72 / 0.72 / 1.44 g, N + k = 0.0017 + 0.072 per cross axis and 1 + dK/K = 1.2 give "
-        f"X = 1.2 (0.0017 + 0.072 + 0.72) = {paper_v.eq3_by_hand['x']:.4f} g. The model's noise is the datasheet's "
-        "density over the output filter "
-        f"({typ_v.reading['x'].std * 1000:.2f} / {typ_v.reading['y'].std * 1000:.2f} / {typ_v.reading['z'].std * 1000:.2f} mg rms "
-        "for the typical device); the paper's Fig. 4 spans "
-        + " / ".join(f"{(PAPER_FIG4[a][1] - PAPER_FIG4[a][0]) * 1000:.0f}" for a in AXES)
-        + " mg peak to peak, far more than its own noise densities give, which its coefficients do not explain either.")
+        f"X = 1.2 (0.0017 + 0.072 + 0.72) = {paper_v.eq3_by_hand['x']:.4f} g.")
+    add("")
+    pp = {a: (typ_v.reading[a].max - typ_v.reading[a].min) * 1000 for a in AXES}
+    nocap = {a: NO_CAP_BANDWIDTH[a] for a in AXES}
+    from .scenario import accelerometer_values
+
+    density = {a: accelerometer_values(typ_v.variant.accelerometer)[f"noise_density_{a}"] for a in AXES}
+    rms_nocap = {a: density[a] * (1.6 * nocap[a]) ** 0.5 * 1000 for a in AXES}
+    add("Noise: the model's is the datasheet density through the 50 Hz output filter (C = 0.1 uF): "
+        + " / ".join(f"{typ_v.reading[a].std * 1000:.2f}" for a in AXES) + " mg rms, "
+        + " / ".join(f"{pp[a]:.0f}" for a in AXES) + f" mg peak to peak over {study.duration:g} s for the typical "
+        "device. The paper's Fig. 4 spans " + " / ".join(f"{(PAPER_FIG4[a][1] - PAPER_FIG4[a][0]) * 1000:.0f}" for a in AXES)
+        + " mg peak to peak; the paper does not state its bandwidth. Without the output capacitor the datasheet "
+        "bandwidth is " + " / ".join(f"{nocap[a]:g}" for a in AXES) + " Hz, rms = density sqrt(1.6 bandwidth) = "
+        + " / ".join(f"{rms_nocap[a]:.1f}" for a in AXES) + " mg, whose peak to peak over many thousand samples "
+        "(about 8 sigma) is of the paper's order: its Fig. 4 is consistent with noise simulated without the output filter.")
     add("")
     for vr in study.variants:
         f = study.figures.get(f"figure_fig4_{vr.variant.key}")
@@ -270,8 +284,7 @@ def render(study: Study) -> str:
             f"|a(Vs)| = g_local / g_n = {est.target_g:.5f}: **Vs = {est.value:.3f} +/- {est.uncertainty:.3f} V** "
             "(1 sigma from each count's quantisation, 1/sqrt(12) LSB, and its scatter; the paper gives one reading, "
             "so the scatter is zero). "
-            + (f"The other root, {[r for r in est.roots if abs(r - est.value) > 1e-9][0]:.3f} V, reads a vector "
-               "pointing away from gravity and is rejected. " if len(est.roots) > 1 else "")
+            + (_other_root(study, est) if len(est.roots) > 1 else "")
             + "The sensitivity tolerance dominates: "
             + "; ".join(f"with the {k}: {v:.3f} V" for k, v in est.systematic.items())
             + ". The estimate assumes zero-g offsets of zero; the datasheet allows +/-150 mV on X and Y, which a "
@@ -317,6 +330,19 @@ def render(study: Study) -> str:
         add(f"- `{_rel(study, p)}`")
     add("")
     return "\n".join(s)
+
+
+def _other_root(study: Study, est) -> str:
+    """The sentence on the rejected solution: what it would read."""
+    from .scenario import accelerometer_values
+
+    other = [r for r in est.roots if abs(r - est.value) > 1e-9][0]
+    vals = accelerometer_values(study.comparison.settings.preset)
+    volts = eq4.counts_to_volts([study.counts[a] for a in AXES], study.adc["vref"], study.adc["bits"], eq4.ATMEGA,
+                                midpoint=True)
+    r = eq4.reading_at_supply(list(volts), other, vals["sensitivity_nominal"], vals["supply_reference"])
+    return (f"The other root, {other:.3f} V, reads ({r[0]:.2f}, {r[1]:.2f}, {r[2]:.2f}) g, far from the "
+            f"{study.comparison.groups[0].orientation} direction, and is rejected. ")
 
 
 def _offset_g(study: Study) -> float:

@@ -81,12 +81,14 @@ def counts_transform(supply: float, s_nominal: float, supply_ref: float, vref: f
 
 def dot_comparison(entries: list[tuple[str, dict, str]], path: Path, title: str, bands: Optional[dict] = None,
                    band_label: str = "") -> Path:
-    """Per axis a horizontal dot plot: entries (label, axis -> g, marker style)."""
+    """Per axis a horizontal dot plot: entries (label, axis -> g, marker style); a dotted
+    line marks the first entry's value."""
     fig, panels = plt.subplots(1, 3, figsize=(12, 0.45 * len(entries) + 1.8), sharey=True)
     ys = np.arange(len(entries))[::-1]
     for ax, a in zip(panels, AXES):
         if bands and a in bands:
             ax.axvspan(*bands[a], color="0.88", zorder=0, label=band_label)
+        ax.axvline(entries[0][1][a], color="k", lw=0.7, ls=":", zorder=1)  # the first entry, for reference
         for y, (label, vals, style) in zip(ys, entries):
             ax.plot(vals[a], y, style.lstrip("k"), ms=7, color=COLORS[a] if "o" in style else "k")
             ax.annotate(no_negative_zero(f"{vals[a]:.3f}"), (vals[a], y), textcoords="offset points", xytext=(6, 3), fontsize=7)
@@ -124,7 +126,12 @@ def magnitudes(rows: list[dict], path: Path, title: str) -> Path:
     ax.set_yticklabels([r["case"] for r in rows], fontsize=8)
     ax.set_xlabel("magnitude of the static reading (g)")
     ax.set_xlim(0, max(mags) * 1.15)
-    ax.legend(loc="lower right", fontsize=8)
+    from matplotlib.patches import Patch
+
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Patch(color="#4c72b0", label="within 10 %: a resting accelerometer"),
+                Patch(color="#dd8452", label="not a resting accelerometer")]
+    ax.legend(handles=handles, loc="lower right", fontsize=8)
     fig.suptitle(title, fontsize=11)
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
@@ -159,7 +166,7 @@ def supply_curve(counts: list, vref: float, bits: int, s_ref: float, vs_ref: flo
                        label=(f"estimate {estimate:.3f}" + (f" +/- {uncertainty:.3f}" if uncertainty else "") + " V") if first else None)
         for r in roots:
             if estimate is None or abs(r - estimate) > 1e-9:
-                ax.axvline(r, color=est_color, lw=1, ls=":", label=f"rejected root {r:.3f} V (points away from gravity)" if first else None)
+                ax.axvline(r, color=est_color, lw=1, ls=":", label=f"rejected root {r:.3f} V (farther from gravity)" if first else None)
         ax.grid(alpha=0.3)
     top.set_ylabel("|reading| (g)")
     top.legend(fontsize=8)
@@ -187,8 +194,8 @@ def paper_figures(study) -> dict:
         ref = PAPER_FIG4 if all(PAPER_FIG4[a][0] - 0.1 < vr.reading[a].mean < PAPER_FIG4[a][1] + 0.1 for a in AXES) else None
         figs[f"figure_fig4_{vr.variant.key}"] = timeseries(
             vr.series, out / f"fig4_{vr.variant.key}.png",
-            f"{study.duration:g} s at {study.rate:g} Hz, {vr.variant.label} ({vr.variant.accelerometer}, "
-            f"{vr.variant.gravity}, Vs = {vr.variant.supply:g} V), board level, z up",
+            f"{study.duration:g} s at {study.rate:g} Hz: {vr.variant.accelerometer} on {vr.variant.gravity}, "
+            f"Vs = {vr.variant.supply:g} V, board level, z up ({vr.variant.label})",
             to_counts=counts_transform(vr.variant.supply, v["sensitivity_nominal"], v["supply_reference"], adc["vref"], adc["bits"]),
             reference=ref, reference_label="the paper's Fig. 4 range",
         )

@@ -60,7 +60,10 @@ def format_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: str 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: str = "{:.4f}") -> str:
     """A GitHub-flavoured Markdown table."""
-    cells = [[floatfmt.format(c) if isinstance(c, float) else str(c) for c in row] for row in rows]
-    lines = ["| " + " | ".join(map(str, header)) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    def esc(text) -> str:  # a '|' inside a cell would end it
+        return str(text).replace("|", "\\|")
+
+    cells = [[esc(floatfmt.format(c) if isinstance(c, float) else c) for c in row] for row in rows]
+    lines = ["| " + " | ".join(map(esc, header)) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in cells]
     return no_negative_zero("\n".join(lines))

@@ -94,7 +94,7 @@ def render(c: cmp.Comparison) -> str:
                 unc = f" +/- {se.uncertainty:.3f}" if se.uncertainty is not None else ""
                 other = [r for r in se.roots if abs(r - se.value) > 1e-9]
                 out.append(f"supply that makes |reading| = local gravity (ratiometric): {se.value:.3f}{unc} V (1 sigma: "
-                           "count scatter and quantisation)" + (f"; the other root, {other[0]:.3f} V, points away from gravity" if other else ""))
+                           "count scatter and quantisation)" + (f"; the other root, {other[0]:.3f} V, points farther from gravity" if other else ""))
                 for label, v in se.systematic.items():
                     out.append(f"  with the {label}: {v:.3f} V")
     flag = c.all_in_band()
