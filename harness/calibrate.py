@@ -151,9 +151,14 @@ def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=No
                  adc_bits=None, vref=None) -> Settings:
     """Each setting from the option, else the logs' metadata, else the default (Kyiv, 3 V, 10 bits, 5 V)."""
     sources: dict[str, str] = {}
+    ranges = {"latitude": (-90.0, 90.0, "deg"), "height": (-11000.0, 100000.0, "m"), "supply": (1.0, 6.0, "V"),
+              "adc_bits": (1, 32, "bits"), "vref": (0.1, 10.0, "V")}
 
     def pick(name, option, meta, default):
         if option is not None:
+            lo, hi, unit = ranges.get(name, (None, None, ""))
+            if lo is not None and not (math.isfinite(option) and lo <= option <= hi):
+                raise UserError(f"--{name.replace('_', '-')} {option!r}: expected {lo:g}..{hi:g} {unit}")
             sources[name] = "option"
             return option
         value, src = meta
