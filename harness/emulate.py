@@ -351,16 +351,15 @@ class Emulator:
                 connected = False
                 time.sleep(POLL_S)
                 continue
-            if not connected:
+            if not connected:  # a host has opened the port: a new session
                 connected = True
-                if self.reset_on_open or self.session == 0:
-                    if self.reset_on_open:
-                        self._boot()
-                        k = 0
-                    else:
-                        self.session += 1
+                if self.reset_on_open:
+                    self._boot()
+                    k = 0
                     if not self.port.host_connected():
                         continue
+                else:
+                    self.session += 1
                 wall0 = time.monotonic() - k / self.rate / self.speed
             # the next sample is due k / rate simulated seconds after the boot
             if not self._sleep_until(wall0 + k / self.rate / self.speed):

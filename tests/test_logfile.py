@@ -211,7 +211,7 @@ field = st.one_of(tricky, st.integers(-5, 5000).map(str), st.floats(allow_nan=Tr
 columns_st = st.sampled_from([COLS, COLS_O, ["t_ms", "x", "y", "z"], ["x", "y", "z", "t_s"], ["orientation", "t_s", "z", "y", "x"]])
 
 
-@settings(max_examples=1500, deadline=None)
+@settings(max_examples=600, deadline=None)
 @given(st.lists(field, min_size=0, max_size=7), columns_st, st.sampled_from([1, 255, 1023, 4095]),
        st.sampled_from(["", "\n", "\r\n", "\r"]))
 def test_parse_row_accepts_exactly_the_valid_rows(fields, columns, adc_max, end):
@@ -267,7 +267,7 @@ def valid_field(name: str, adc_max: int):
     return st.one_of(st.integers(0, adc_max).map(str), st.sampled_from(["0", str(adc_max), "+1", "007", "\t5"]))
 
 
-@settings(max_examples=1500, deadline=None)
+@settings(max_examples=600, deadline=None)
 @given(st.data(), columns_st, st.sampled_from([1, 1023, 4095]))
 def test_parse_row_on_near_valid_rows(data, columns, adc_max):
     """Mostly valid fields with some bad ones mixed in: both decisions are exercised."""

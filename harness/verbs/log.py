@@ -22,6 +22,7 @@ The log keeps every good row (flushed at once), marks port losses with '# gap:'
 comments and keeps each malformed line as a '# bad line' comment; the summary
 gives their line numbers in the file.  --supply is the voltage at the ADXL335's
 own supply pin (the regulator's output on 3.3 V modules), see docs/wiring.md.
+Without --duration or --samples it records until Ctrl-C.
 Exit status: 0 when at least one valid row was saved, 1 when none, 3 bad input."""
 
 
