@@ -309,3 +309,23 @@ def test_the_wiring_docs_numbers():
         nums = [float(v) for v in re.findall(r"-?\d+\.\d+", quoted)]
         assert nums == [round(v, 3) for v in g] + [round(mag, 3)]
         assert " ".join(quoted.split()) in " ".join(text.split())
+
+
+def test_the_closing_summary_for_people(tmp_path, emulator):
+    emu = emulator("--speed", "10", "--boot-delay", "0.2", "--garbage", "0.3", "--fault-seed", "2")
+    out = tmp_path / "log.csv"
+    r = subprocess.run(log_cmd(emu.link, out, "--samples", "60"), cwd=ROOT, env=ENV, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"60 rows saved to {out}")
+    lines = out.read_text(encoding="utf-8").splitlines()
+    bad = {}
+    for i, text in enumerate(lines, start=1):
+        if text.startswith("# bad line ("):
+            bad.setdefault(text[len("# bad line ("):text.index(")")], []).append(i)
+    assert sum(map(len, bad.values())) >= 5
+    assert f"{sum(map(len, bad.values()))} bad line(s)" in r.stdout
+    for reason, nums in bad.items():
+        shown = ", ".join(map(str, nums[:10])) + (", ..." if len(nums) > 10 else "")
+        assert f"  {reason}: {len(nums)} (lines {shown})" in r.stdout
+    assert "recording" in r.stderr and r.stderr.count("\n") < 10  # progress and notes go to stderr, briefly
