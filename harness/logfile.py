@@ -205,7 +205,8 @@ def _parse_row(text: str, line: int, columns: list[str], adc_max: int) -> Union[
     return Row(line, t_s, counts["x"], counts["y"], counts["z"], orientation)
 
 
-def _decode(raw: bytes, path: Path, lineno: int) -> Optional[str]:
+def _decode(raw: bytes) -> Optional[str]:
+    """The line as text, or None when it is not UTF-8."""
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -240,7 +241,7 @@ def read(path: Union[str, Path], adc_max: int | None = None) -> Log:
     comments: list[Comment] = []
     bits_line = 0
     for i, raw in enumerate(lines, start=1):
-        text = _decode(raw.rstrip(b"\r"), path, i)
+        text = _decode(raw.rstrip(b"\r"))
         if header is None:
             if text is None:
                 raise LogError(f"{path}, line {i}: not UTF-8 text; expected a '# key: value' "
