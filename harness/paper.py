@@ -156,6 +156,8 @@ class Study:
     seconds: float = 0.0
     duration: float = 300.0
     rate: float = 100.0
+    seed: int = 1
+    native: bool = False
 
 
 def read_paper_log() -> tuple[dict, dict]:
@@ -279,7 +281,7 @@ def run_study(out: Path, duration: float = 300.0, rate: float = 100.0, seed: int
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     counts, adc = read_paper_log()
-    study = Study(out, counts, adc, duration=duration, rate=rate)
+    study = Study(out, counts, adc, duration=duration, rate=rate, seed=seed, native=native)
 
     log("Tables 1 and 2 from the raw counts (eq. 4)")
     study.table_rows = tables_section(counts, adc)

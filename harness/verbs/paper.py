@@ -8,6 +8,7 @@ from pathlib import Path
 from .. import eq4
 from ..errors import OK, UserError
 from ..paper import run_study
+from ..summary import no_negative_zero
 
 NAME = "paper"
 HELP = "the paper's study end to end: its tables recomputed beside the model's, figures, report.md"
@@ -67,7 +68,7 @@ def run(args) -> int:
 
 
 def fmt(d: dict) -> str:
-    return " / ".join(f"{d[a]:.4f}" for a in ("x", "y", "z"))
+    return no_negative_zero(" / ".join(f"{d[a]:.4f}" for a in ("x", "y", "z")))
 
 
 def summary(study) -> dict:

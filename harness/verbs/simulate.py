@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .. import plots, scenario
+from .. import scenario
 from ..errors import OK, UserError
 from ..paper import write_series
 from ..scenario import AXES, Scenario
@@ -62,6 +62,8 @@ def run(args) -> int:
     csv_path = out / "simulation.csv"
     png_path = out / "simulation.png"
     write_series(csv_path, series)
+    from .. import plots  # matplotlib only when there is something to draw
+
     vals = scenario.accelerometer_values(s.accelerometer)
     bits, vref = scenario.adc_settings(s)
     plots.timeseries(
