@@ -196,6 +196,13 @@ def _check(n: int, seed: int, setup: Setup) -> None:
         raise UserError(f"--rate {setup.rate!r}: expected 0 < rate <= 1e6 Hz")
     if round(setup.duration * setup.rate) < 1:
         raise UserError(f"--duration {setup.duration} s at {setup.rate} Hz is less than one step")
+    from .fmu import fmu_path
+
+    for ident in ("GravitySource", "Accelerometer", "ArduinoADC"):  # before any worker starts
+        try:
+            fmu_path(ident, setup.native)
+        except FileNotFoundError as e:
+            raise UserError(f"{'--native: ' if setup.native else ''}{e}") from None
 
 
 def campaign(setup: Setup, n: int, seed: int, workers: int = 2, scheduler: Optional[str] = None,
