@@ -34,6 +34,7 @@ def test_bench_json_has_every_built_fmu_and_the_ratios():
     assert r["targets"] == {"issue2_accelerometer_vs_empty_set_step_get_max": 2.0,
                             "issue6_native_vs_pythonfmu_do_step_max": 0.1}
     assert isinstance(r["met"]["issue2"], bool)
+    assert r["call_floor_us"] > 0
 
 
 def test_bench_text_and_errors():

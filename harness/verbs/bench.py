@@ -152,7 +152,19 @@ def _time_set_step_get(s: Subject, n: int) -> float:
     return dt / n * 1e6
 
 
-def measure(subs: list[Subject], rounds: int, steps: int, progress=None) -> None:
+def _time_call_floor(s: Subject, n: int) -> float:
+    """A ctypes call into the FMU that does no work (fmi2GetTypesPlatform returns a constant):
+    the floor under every bare call."""
+    fn = s.inst.raw._functions["fmi2GetTypesPlatform"]
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def measure(subs: list[Subject], rounds: int, steps: int, progress=None) -> list[float]:
+    """Fill each subject's per-round figures; returns the call floor per round (us)."""
+    floor = []
     for s in subs:
         _open(s)
     try:
@@ -166,14 +178,16 @@ def measure(subs: list[Subject], rounds: int, steps: int, progress=None) -> None
                 modes = [(s.do_step, _time_do_step), (s.bare_step, _time_bare_step), (s.set_step_get, _time_set_step_get)]
                 for store, fn in (modes if r % 2 == 0 else modes[::-1]):
                     store.append(fn(s, steps))
+            floor.append(_time_call_floor(subs[0], steps))
             if progress:
                 progress(r + 1, rounds)
     finally:
         for s in reversed(subs):
             s.inst.close()
+    return floor
 
 
-def report(subs: list[Subject], rounds: int, steps: int) -> dict:
+def report(subs: list[Subject], rounds: int, steps: int, floor: list[float]) -> dict:
     med = {s.name: (statistics.median(s.do_step), statistics.median(s.set_step_get), statistics.median(s.bare_step))
            for s in subs}
     empty = med[EMPTY]
@@ -207,6 +221,7 @@ def report(subs: list[Subject], rounds: int, steps: int) -> dict:
         "steps_per_measurement": steps,
         "step_size_s": STEP,
         "statistic": "median over rounds of the mean per-call time in a round, microseconds",
+        "call_floor_us": statistics.median(floor) if floor else None,
         "machine": {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
                     "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
         "fmus": fmus,
@@ -240,7 +255,8 @@ def render(r: dict) -> str:
         [[f["name"], f["kind"], f"{f['do_step_us']:.2f}", f"{f['do_step_vs_empty']:.2f}",
           f"{f['do_step_bare_us']:.2f}", f"{f['do_step_bare_vs_empty']:.2f}",
           f"{f['set_step_get_us']:.2f}", f"{f['set_step_get_vs_empty']:.2f}"] for f in r["fmus"]]))
-    out.append("doStep: through fmpy's FMU2Slave.doStep; bare: the FMU's fmi2DoStep through ctypes alone")
+    out.append("doStep: through fmpy's FMU2Slave.doStep; bare: the FMU's fmi2DoStep through ctypes alone; "
+               f"a ctypes call that does nothing (fmi2GetTypesPlatform) costs {r['call_floor_us']:.2f} us")
     ra = r["ratios"]
     if ra["accelerometer_vs_empty_set_step_get"] is not None:
         ok = r["met"]["issue2"]
@@ -271,8 +287,8 @@ def run(args) -> int:
     def progress(done, total):
         print(f"\r[bench] round {done}/{total}", end="" if done < total else "\n", file=sys.stderr, flush=True)
 
-    measure(subs, args.rounds, args.steps, progress)
-    r = report(subs, args.rounds, args.steps)
+    floor = measure(subs, args.rounds, args.steps, progress)
+    r = report(subs, args.rounds, args.steps, floor)
     print(json.dumps(r) if args.json else render(r))
     if args.check:
         missed = r["met"]["issue2"] is False or r["met"]["issue6"] is False
