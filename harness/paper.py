@@ -278,6 +278,8 @@ def run_study(out: Path, duration: float = 300.0, rate: float = 100.0, seed: int
     from . import plots, paper_report
 
     t_start = time.perf_counter()
+    Scenario(accelerometer="ADXL335_paper", gravity="Kyiv_paper", duration=duration, rate=rate, seed=seed,
+             native=native).check()  # the user's numbers, before anything runs or is written
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     counts, adc = read_paper_log()
