@@ -142,7 +142,10 @@ def run(s: Scenario, progress: Optional[bool] = False) -> dict[str, np.ndarray]:
     s.check()
     if progress is None:
         progress = s.steps >= PROGRESS_STEPS
-    return bench.simulate(**s.arguments(), progress=progress)
+    try:
+        return bench.simulate(**s.arguments(), progress=progress)
+    except FileNotFoundError as e:  # an FMU not built yet (harness.fmu.fmu_path says which and how)
+        raise UserError(str(e)) from None
 
 
 def adc_settings(s: Scenario) -> tuple[int, float]:
