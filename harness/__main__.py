@@ -8,7 +8,7 @@ import pkgutil
 import sys
 
 from . import verbs
-from .errors import BAD_INPUT, USAGE, UserError
+from .errors import BAD_INPUT, OK, USAGE, UserError
 
 
 def _verb_modules():
@@ -50,6 +50,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `... | head`: the reader left; not an error of ours
+        sys.stderr.close()
+        return OK
     except UserError as e:
         if getattr(args, "json", False):
             print(json.dumps({"ok": False, "error": str(e)}))
