@@ -1,0 +1,208 @@
+"""Time the Kyiv bench (300 s at 1 kHz by default) with the pythonfmu FMUs and the native ones.
+
+    PYTHONPATH=. .venv/bin/python tools/bench_native.py                 # 300 s at 1 kHz, four ways
+    PYTHONPATH=. .venv/bin/python tools/bench_native.py --duration 30   # shorter
+    PYTHONPATH=. .venv/bin/python tools/bench_native.py --json
+
+The bench is GravitySource (Kyiv) -> Accelerometer (ADXL335 typical) ->
+ArduinoADC (Arduino UNO), run in one process, one way after the other:
+  - harness chain: harness.bench.simulate, the three FMUs driven from Python
+    through fmpy (what `python -m harness simulate` does), pythonfmu and native;
+  - libcosim: the SSP (build/KyivBench.ssp, build/native/KyivBench.ssp) in
+    libcosim, a C++ master, so no Python runs per step for the native FMUs
+    (in a child process, timing simulate_until alone, a last-value observer).
+The two FMU sets must give the same samples: every sample of the harness
+chain, the last values in libcosim; the script checks that and reports wall
+time, time per communication step and the native speed-up.  The per-call
+doStep cost of each FMU is `python -m harness bench` (harness/verbs/bench.py).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from harness import bench  # noqa: E402
+
+PRESETS = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO"}
+
+
+def _chain(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
+    return bench.simulate(PRESETS["accelerometer"], PRESETS["gravity"], PRESETS["adc"], duration, rate, native=native)
+
+
+def _libcosim(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
+    """The SSP in libcosim, in a child process (libcosim ends its process when an FMU fails):
+    the time of simulate_until alone, and the last value of every output."""
+    ssp = ROOT / "build" / ("native" if native else "") / "KyivBench.ssp"
+    proc = subprocess.run([sys.executable, __file__, "--libcosim-child", str(ssp), repr(duration), repr(rate)],
+                          capture_output=True, text=True, cwd=ROOT)
+    if proc.returncode != 0:
+        raise RuntimeError(f"libcosim on {ssp}: {proc.stderr.strip()[-500:]}")
+    result = json.loads(proc.stdout)
+    return {"seconds": result["seconds"], **{k: np.asarray(v) for k, v in result["last"].items()}}
+
+
+def libcosim_child(ssp: str, duration: float, rate: float) -> dict:
+    """Run `ssp` in libcosim with a last-value observer only; JSON-able timing and last values."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    step_ns = int(round(1e9 / rate))
+    ex = CosimExecution.from_ssp_file(ssp, step_size=step_ns)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    t0 = time.perf_counter()
+    if not ex.simulate_until(int(round(duration * rate)) * step_ns):
+        raise RuntimeError("libcosim stopped early")
+    seconds = time.perf_counter() - t0
+    last = {}
+    for i, name in ((ex.slave_index_from_instance_name(n), n) for n in ("gravity", "accelerometer", "adc")):
+        for v in ex.slave_variables(i):
+            if v.type == CosimVariableType.REAL.value:
+                last[f"{name}.{v.name.decode()}"] = obs.last_real_values(i, [v.reference])[0]
+            elif v.type == CosimVariableType.INTEGER.value:
+                last[f"{name}.{v.name.decode()}"] = obs.last_integer_values(i, [v.reference])[0]
+    return {"seconds": seconds, "last": last}
+
+
+def _timed(fn, *args) -> tuple[float, dict]:
+    t0 = time.perf_counter()
+    out = fn(*args)
+    seconds = time.perf_counter() - t0
+    return float(out.pop("seconds", seconds)), out
+
+
+def kyiv_run_times(duration: float = 300.0, rate: float = 1000.0, libcosim: bool = True) -> dict:
+    """Wall time of the Kyiv bench both ways (pythonfmu, native), in the harness chain and in libcosim."""
+    steps = int(round(duration * rate))
+    ways = [("harness chain", _chain)] + ([("libcosim", _libcosim)] if libcosim else [])
+    report = {"duration_s": duration, "rate_Hz": rate, "steps": steps, "ways": {}}
+    for way, fn in ways:
+        t_py, out_py = _timed(fn, False, duration, rate)
+        t_c, out_c = _timed(fn, True, duration, rate)
+        same = set(out_py) == set(out_c) and all(np.array_equal(out_py[k], out_c[k]) for k in out_py)
+        report["ways"][way] = {
+            "pythonfmu_s": t_py,
+            "native_s": t_c,
+            "pythonfmu_us_per_step": 1e6 * t_py / steps,
+            "native_us_per_step": 1e6 * t_c / steps,
+            "speedup": t_py / t_c,
+            "identical_samples": bool(same),
+        }
+        del out_py, out_c
+    return report
+
+
+def c_loop_costs(steps: int = 1_000_000) -> dict:
+    """Each native FMU's fmi2DoStep (and set+step+get) timed in a C loop (tools/bench_dostep.c): no Python at all."""
+    import tempfile
+    import zipfile
+
+    from fmpy import read_model_description
+
+    from harness.fmu import fmu_path
+
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="adxl_bench_") as tmp:
+        tmp = Path(tmp)
+        import fmpy
+
+        exe = tmp / "bench_dostep"
+        subprocess.run(["gcc", "-O2", "-std=c11", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
+                        str(ROOT / "tools" / "bench_dostep.c"), "-o", str(exe), "-ldl"], check=True)
+        for model in ("Accelerometer", "GravitySource", "ArduinoADC"):
+            fmu = fmu_path(model, native=True)
+            md = read_model_description(str(fmu))
+            with zipfile.ZipFile(fmu) as z:
+                z.extractall(tmp / model)
+            real = [v for v in md.modelVariables if v.type == "Real"]
+            env = {"BENCH_IN": ",".join(str(v.valueReference) for v in real if v.causality == "input"),
+                   "BENCH_OUT": ",".join(str(v.valueReference) for v in real if v.causality == "output")}
+            proc = subprocess.run([str(exe), str(tmp / model), model, md.guid, str(steps)], capture_output=True,
+                                  text=True, check=True, env={**os.environ, **env})
+            out[model] = {k: float(v) for k, v in (f.split("=") for f in proc.stdout.split())}
+    return out
+
+
+def ctypes_costs(steps: int = 20000) -> dict:
+    """fmi2DoStep of the pythonfmu and the native Accelerometer called straight through ctypes (us per call).
+
+    The native figure is mostly the ctypes call itself, so pythonfmu minus native
+    is the pythonfmu FMU's own cost; the C loop gives the native FMU's own cost.
+    """
+    from harness.fmu import Instance, fmu_path
+
+    out = {}
+    for kind, native in (("pythonfmu", False), ("native", True)):
+        with Instance(fmu_path("Accelerometer", native=native), name=f"ctypes_{kind}") as inst:
+            fn, comp = inst.raw.fmi2DoStep, inst.raw.component
+            best = float("inf")
+            for _ in range(5):  # best of five: the least disturbed by the other work on the machine
+                t, t0 = 0.0, time.perf_counter()
+                for _ in range(steps):
+                    fn(comp, t, 0.001, 1)
+                    t += 0.001
+                best = min(best, (time.perf_counter() - t0) / steps)
+            out[kind] = 1e6 * best
+    return out
+
+
+def format_report(r: dict) -> str:
+    lines = [
+        f"Kyiv bench, {r['duration_s']:g} s at {r['rate_Hz']:g} Hz = {r['steps']} communication steps of 3 FMUs",
+        f"{'master':<15} {'pythonfmu':>12} {'native':>12} {'per step (py / native)':>26} {'speed-up':>9}  same samples",
+    ]
+    for way, w in r["ways"].items():
+        lines.append(
+            f"{way:<15} {w['pythonfmu_s']:>10.2f} s {w['native_s']:>10.2f} s "
+            f"{w['pythonfmu_us_per_step']:>11.1f} us / {w['native_us_per_step']:>6.1f} us {w['speedup']:>8.1f}x  "
+            f"{'yes' if w['identical_samples'] else 'NO'}"
+        )
+    if "c_loop" in r:
+        lines.append("")
+        lines.append("fmi2DoStep alone (the Accelerometer; ctypes: a Python master's bare call; C loop: no Python at all)")
+        ct = r["ctypes_us"]
+        lines.append(f"  through ctypes: pythonfmu {ct['pythonfmu']:.2f} us, native {ct['native']:.2f} us (mostly the ctypes call)")
+        for model, c in r["c_loop"].items():
+            lines.append(f"  C loop, native {model:<14} doStep {c['doStep_ns']:7.1f} ns   set+step+get {c['set_step_get_ns']:7.1f} ns")
+        own = ct["pythonfmu"] - ct["native"]
+        lines.append(f"  native / pythonfmu Accelerometer doStep, each FMU's own cost: "
+                     f"{r['c_loop']['Accelerometer']['doStep_ns'] / 1000:.3f} / {own:.2f} us = 1/{1000 * own / r['c_loop']['Accelerometer']['doStep_ns']:.0f}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=300.0, help="simulated seconds (default 300)")
+    ap.add_argument("--rate", type=float, default=1000.0, help="communication rate in Hz (default 1000)")
+    ap.add_argument("--no-libcosim", action="store_true", help="only the harness chain")
+    ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    ap.add_argument("--libcosim-child", nargs=3, metavar=("SSP", "DURATION", "RATE"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.libcosim_child:
+        ssp, duration, rate = args.libcosim_child
+        print(json.dumps(libcosim_child(ssp, float(duration), float(rate))))
+        return 0
+    r = kyiv_run_times(args.duration, args.rate, not args.no_libcosim)
+    r["ctypes_us"] = ctypes_costs()
+    r["c_loop"] = c_loop_costs()
+    print(json.dumps(r, indent=2) if args.json else format_report(r))
+    return 0 if all(w["identical_samples"] for way, w in r["ways"].items() if way == "harness chain") else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
