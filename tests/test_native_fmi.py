@@ -301,3 +301,31 @@ def test_last_successful_time():
     with Instance(native("Accelerometer"), name="t", start_time=2.0) as inst:
         inst.step(0.25)
         assert inst.raw.getRealStatus(fmi2LastSuccessfulTime) == 2.25
+
+
+def test_values_in_messages_are_pythons_repr():
+    """fmi2.c prints doubles as Python's repr() does (shortest round trip, Python's exponent rules)."""
+    import random
+    import struct
+
+    rng = random.Random(6)
+    tricky = [100.00000000000001, -100.5, 1e16, 1e15 + 0.5, 123456789012345680.0, 1.5e300, -1e22, 1e-05 + 200,
+              2.0**60, 9007199254740993.0, 1e308 * 1.7, 101.0, 0.1 + 0.2 + 100, math.nextafter(100.0, 200.0)]
+    randoms = []
+    while len(randoms) < 300:
+        x = struct.unpack("<d", struct.pack("<Q", rng.getrandbits(64)))[0]
+        if math.isfinite(x) and abs(x) > 100.0:
+            randoms.append(x)
+    with Instance(native("Accelerometer"), name="r") as inst:
+        saved = inst.get_state()
+        for x in tricky + randoms:
+            with pytest.raises(FmuError) as e:
+                inst.set(bias_x=x)
+            assert e.value.messages == [f"Accelerometer 'r': bias_x = {x!r} is out of range (valid: >= -100 and <= 100 g); keeps 0.0"]
+            inst.set_state(saved)
+        small = [-5e-324, -1e-05, -0.0001, -0.00012345, -1.0, -2.5e-310] + [-abs(x) * 1e-200 for x in randoms[:100]]
+        for x in small:  # negative: below bandwidth_x's exclusive minimum 0, tiny exponents too
+            with pytest.raises(FmuError) as e:
+                inst.set(bandwidth_x=x)
+            assert e.value.messages == [f"Accelerometer 'r': bandwidth_x = {x!r} is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"]
+            inst.set_state(saved)
