@@ -14,21 +14,45 @@ from harness.fmu import BUILD, Instance, fmu_path  # noqa: E402
 G_N = 9.80665
 
 
-@pytest.fixture(scope="session")
-def accelerometer_fmu() -> Path:
-    return fmu_path("Accelerometer")
-
-
-@pytest.fixture
-def accelerometer(accelerometer_fmu):
-    """A factory of Accelerometer instances, all closed at the end of the test."""
+def _instances(path: Path, default_name: str):
+    """A factory of instances of one FMU, all closed when the test ends."""
     made = []
 
-    def make(name="accel", **start):
-        inst = Instance(accelerometer_fmu, name=name, start=start)
+    def make(name=default_name, **start):
+        inst = Instance(path, name=name, start=start)
         made.append(inst)
         return inst
 
     yield make
     for inst in made:
         inst.close()
+
+
+@pytest.fixture(scope="session")
+def accelerometer_fmu() -> Path:
+    return fmu_path("Accelerometer")
+
+
+@pytest.fixture(scope="session")
+def gravity_fmu() -> Path:
+    return fmu_path("GravitySource")
+
+
+@pytest.fixture(scope="session")
+def adc_fmu() -> Path:
+    return fmu_path("ArduinoADC")
+
+
+@pytest.fixture
+def accelerometer(accelerometer_fmu):
+    yield from _instances(accelerometer_fmu, "accel")
+
+
+@pytest.fixture
+def gravity(gravity_fmu):
+    yield from _instances(gravity_fmu, "gravity")
+
+
+@pytest.fixture
+def adc(adc_fmu):
+    yield from _instances(adc_fmu, "adc")

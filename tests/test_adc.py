@@ -15,25 +15,6 @@ from harness.fmu import FmuError, Instance, fmu_path
 COUNTS = ("x_counts", "y_counts", "z_counts")
 
 
-@pytest.fixture(scope="module")
-def adc_fmu():
-    return fmu_path("ArduinoADC")
-
-
-@pytest.fixture
-def adc(adc_fmu):
-    made = []
-
-    def make(name="adc", **start):
-        inst = Instance(adc_fmu, name=name, start=start)
-        made.append(inst)
-        return inst
-
-    yield make
-    for inst in made:
-        inst.close()
-
-
 def convert(inst, v: float) -> int:
     """The count for a voltage on the x channel (direct feedthrough: no step needed)."""
     inst.set(vx_in=v)

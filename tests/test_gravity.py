@@ -17,25 +17,6 @@ from harness.fmu import FmuError, Instance, fmu_path
 GRS80 = dict(gamma_equator=9.780327, beta1=0.0053024, beta2=5.8e-6, free_air_gradient=3.086e-6)
 
 
-@pytest.fixture(scope="module")
-def gravity_fmu():
-    return fmu_path("GravitySource")
-
-
-@pytest.fixture
-def gravity(gravity_fmu):
-    made = []
-
-    def make(name="gravity", **start):
-        inst = Instance(gravity_fmu, name=name, start=start)
-        made.append(inst)
-        return inst
-
-    yield make
-    for inst in made:
-        inst.close()
-
-
 def formula(lat, h, gamma_equator, beta1, beta2, free_air_gradient):
     """The normal gravity formula written out independently (radians, math.sin)."""
     phi = math.radians(lat)

@@ -86,14 +86,14 @@ def test_vectors_exercise_what_they_claim():
 @pytest.mark.skipif("fma" not in open("/proc/cpuinfo").read(), reason="the CPU has no FMA")
 def test_fused_multiply_add_would_be_caught(tmp_path):
     """The vectors see a single rounding: gcc allowed to fuse (-march=native -ffp-contract=fast)
-    breaks them unless model.c's pragma forbids it, and with the pragma they hold."""
+    breaks them unless model.c's pragma (fp_exact.h) forbids it, and with the pragma they hold."""
     mv = vectors()
     vec = mv.read("Accelerometer", "step")
     flags = ["-march=native", "-ffp-contract=fast"]
     with_pragma = compile_variant("Accelerometer", tmp_path, flags)
     assert mv.run(with_pragma, vec) == vec.expected
     src = (tmp_path / "model.c")
-    src.write_text(re.sub(r'#pragma GCC optimize\("fp-contract=off"\)', "", (mv.ROOT / "fmu_src/accelerometer/model.c").read_text()))
+    src.write_text(re.sub(r'#include "fp_exact.h"', "", (mv.ROOT / "fmu_src/accelerometer/model.c").read_text()))
     (tmp_path / "fused").mkdir()
     fused = compile_variant("Accelerometer", tmp_path / "fused", flags, model_c=src)
     got = mv.run(fused, vec)

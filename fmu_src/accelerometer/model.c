@@ -9,13 +9,7 @@
  */
 /* No contraction of a * b + c into an fma (it rounds once instead of twice);
  * this also holds when someone compiles the sources with their own flags. */
-#if defined(__clang__)
-#pragma STDC FP_CONTRACT OFF
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#elif defined(_MSC_VER)
-#pragma fp_contract(off)
-#endif
+#include "fp_exact.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -4,13 +4,7 @@
  * lists the order of every operation): same expressions, same order, same
  * generator (rng.h), so both give the same counts from the same doubles.
  */
-#if defined(__clang__)
-#pragma STDC FP_CONTRACT OFF
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#elif defined(_MSC_VER)
-#pragma fp_contract(off)
-#endif
+#include "fp_exact.h"
 
 #include <math.h>
 #include <string.h>

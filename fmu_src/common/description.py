@@ -12,6 +12,20 @@ from xml.etree.ElementTree import Element, SubElement, tostring
 
 from .variables import UNITS, ModelDef, Var
 
+# What both builds of every model can do (pythonfmu behind the guard, and native C).
+COSIMULATION = {
+    "needsExecutionTool": "false",
+    "canHandleVariableCommunicationStepSize": "true",
+    "canInterpolateInputs": "false",
+    "maxOutputDerivativeOrder": "0",
+    "canRunAsynchronuously": "false",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canNotUseMemoryManagementFunctions": "true",
+    "canGetAndSetFMUstate": "true",
+    "canSerializeFMUstate": "true",
+    "providesDirectionalDerivative": "false",
+}
+
 LOG_CATEGORIES = {
     "logStatusWarning": "Messages with fmi2Warning status.",
     "logStatusError": "Messages with fmi2Error status: refused values, bad calls.",

@@ -20,7 +20,7 @@ from typing import Any, Optional
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from .description import model_description
+from .description import COSIMULATION, model_description
 from .variables import ModelDef
 
 INSTANTIATED, INIT, STEP, TERMINATED = "instantiated", "initialization", "step", "terminated"
@@ -56,19 +56,7 @@ class ModelSlave(Fmi2Slave):
     def to_xml(self, model_options: Optional[dict] = None):
         from pythonfmu._version import __version__
 
-        cosim = {
-            "needsExecutionTool": "false",
-            "canHandleVariableCommunicationStepSize": "true",
-            "canInterpolateInputs": "false",
-            "maxOutputDerivativeOrder": "0",
-            "canRunAsynchronuously": "false",
-            "canBeInstantiatedOnlyOncePerProcess": "false",
-            "canNotUseMemoryManagementFunctions": "true",
-            "canGetAndSetFMUstate": "true",
-            "canSerializeFMUstate": "true",
-            "providesDirectionalDerivative": "false",
-        }
-        return model_description(self.definition, cosim, f"adxl-fmu over PythonFMU {__version__}")
+        return model_description(self.definition, COSIMULATION, f"adxl-fmu over PythonFMU {__version__}")
 
     # -- errors -------------------------------------------------------------
     def _error(self, msg: str) -> None:

@@ -28,13 +28,13 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from fmu_src.common.codegen import c_header  # noqa: E402
-from fmu_src.common.description import model_description, to_bytes  # noqa: E402
+from fmu_src.common.description import COSIMULATION, model_description, to_bytes  # noqa: E402
 from fmu_src.common.variables import ModelDef  # noqa: E402
 
 NATIVE = ROOT / "build" / "native"
 COMMON = ROOT / "fmu_src" / "common"
 SOURCES = ("fmi2.c", "model.c")  # the compilation units, in SourceFiles
-HEADERS = ("fmi2_model.h", "fmi2_states.h", "rng.h")  # shipped beside them (+ model_vars.h)
+HEADERS = ("fmi2_model.h", "fmi2_states.h", "fp_exact.h", "rng.h")  # shipped beside them (+ model_vars.h)
 CFLAGS = (
     "-std=c11", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror",
     # bit-identical to Python: IEEE double arithmetic as written, no fused multiply-add
@@ -42,18 +42,6 @@ CFLAGS = (
     # only the fmi2 functions leave the library (FMI2_Export marks them)
     "-fvisibility=hidden",
 )
-COSIMULATION = {
-    "needsExecutionTool": "false",
-    "canHandleVariableCommunicationStepSize": "true",
-    "canInterpolateInputs": "false",
-    "maxOutputDerivativeOrder": "0",
-    "canRunAsynchronuously": "false",
-    "canBeInstantiatedOnlyOncePerProcess": "false",
-    "canNotUseMemoryManagementFunctions": "true",
-    "canGetAndSetFMUstate": "true",
-    "canSerializeFMUstate": "true",
-    "providesDirectionalDerivative": "false",
-}
 
 
 def log(msg: str) -> None:
