@@ -105,6 +105,139 @@ def _chain_order() -> list[str]:
     return order
 
 
+class Chain:
+    """The three FMUs wired as ssp/SystemStructure.ssd says, stepped together.
+
+    `samples(n)` returns the next n samples (the first call starts with the
+    initial point), so a caller can run the bench in pieces with the FMU states
+    going on between them (the emulator does); `simulate` takes them all at once.
+    Each values argument holds start values by variable name (parameters and
+    unconnected inputs such as supply_voltage), a Preset or a preset name.
+    """
+
+    def __init__(
+        self,
+        accelerometer: Values,
+        gravity: Values,
+        adc: Values,
+        rate: float,
+        native: bool = False,
+        accelerometer_fmu: Optional[Union[str, Path]] = None,
+    ) -> None:
+        if not (math.isfinite(rate) and rate > 0):
+            raise UserError(f"rate {rate} Hz: expected a positive number")
+        self.h = 1.0 / rate
+        self.k = 0  # samples taken so far
+        starts = {
+            "gravity": resolve(gravity, "GravitySource"),
+            "accelerometer": resolve(accelerometer, "Accelerometer"),
+            "adc": resolve(adc, "ArduinoADC"),
+        }
+        conns = ssp_pack.connections()
+        for s, sc, e, ec in conns:
+            if ec in starts[e]:
+                raise UserError(f"{e}: {ec} is connected to {s}.{sc}; it cannot be given a start value")
+        self.nodes: dict[str, _Node] = {}
+        try:
+            for name in _chain_order():
+                ident = COMPONENTS[name]
+                path = Path(accelerometer_fmu) if (name == "accelerometer" and accelerometer_fmu) else fmu_path(ident, native)
+                start = dict(starts[name])
+                feeds = [(s, sc, ec) for s, sc, e, ec in conns if e == name]
+                for s, sc, ec in feeds:  # initialised on the upstream outputs: the chain starts settled
+                    start[ec] = self.nodes[s].inst.get(sc)[0]
+                try:
+                    inst = Instance(path, name, start=start)
+                except KeyError as e:
+                    raise UserError(f"{name}: {e.args[0]}") from None
+                except FmuError as e:
+                    raise UserError(f"{name} ({path.name}): {e}") from None
+                outs = [v for v in inst.md.modelVariables if v.causality == "output"]
+                node = _Node(name, inst, [v.name for v in outs if v.type == "Real"], [v.name for v in outs if v.type == "Integer"])
+                for s, sc, ec in feeds:
+                    node.in_vrs.append(inst.vr(ec))
+                    node.in_src.append((s, self.nodes[s].real_out.index(sc)))
+                self.nodes[name] = node
+        except BaseException:
+            self.close()
+            raise
+        chain = list(self.nodes.values())
+        self.names = [x for nd in chain for x in (*nd.real_out, *nd.int_out)]
+        if len(set(self.names) | {"time"}) != 1 + len(self.names):
+            raise RuntimeError("two FMUs of the bench have an output of the same name")
+        self._calls = [
+            (nd, nd.inst.raw, [nd.inst.vr(x) for x in nd.real_out], [nd.inst.vr(x) for x in nd.int_out]) for nd in chain
+        ]
+        self._latest: dict[str, list] = {}
+
+    def _read(self) -> list:
+        row = []
+        for nd, raw, rv, iv in self._calls:
+            r = raw.getReal(rv) if rv else []
+            self._latest[nd.name] = r
+            row.extend(r)
+            if iv:
+                row.extend(raw.getInteger(iv))
+        return row
+
+    def samples(self, n: int, progress: bool = False) -> np.ndarray:
+        """The next n samples as rows of `names` (floats; counts are whole numbers)."""
+        rows = []
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n, unit="sample", desc="bench")
+        h = self.h
+        try:
+            for i in range(n):
+                if self.k > 0:
+                    for nd in self.nodes.values():
+                        nd.inst.step(h)
+                    for nd, raw, rv, iv in self._calls:
+                        if nd.in_vrs:
+                            raw.setReal(nd.in_vrs, [self._latest[s][j] for s, j in nd.in_src])
+                        self._latest[nd.name] = raw.getReal(rv) if rv else []
+                rows.append(self._read())
+                self.k += 1
+                if bar is not None and i % 1000 == 999:
+                    bar.update(1000)
+        except FmuError as e:
+            raise UserError(f"the bench stopped at t = {self.k * h:g} s: {e}") from None
+        except Exception as e:  # fmpy's own exception for a failed get/set: add what the FMUs logged
+            logged = "; ".join(m for nd in self.nodes.values() for m in nd.inst.messages[-3:])
+            raise UserError(f"the bench stopped at t = {self.k * h:g} s: {e} ({logged or 'nothing logged'})") from None
+        finally:
+            if bar is not None:
+                bar.update(n - bar.n)
+                bar.close()
+        return np.array(rows, dtype=float).reshape(len(rows), len(self.names))
+
+    def as_series(self, table: np.ndarray, first_sample: int = 0) -> dict[str, np.ndarray]:
+        """Rows from `samples` as the runners' dict: "time" and every output by name."""
+        out: dict[str, np.ndarray] = {"time": (first_sample + np.arange(len(table))) * self.h}
+        j = 0
+        for nd in self.nodes.values():
+            for name in nd.real_out:
+                out[name] = table[:, j].copy()
+                j += 1
+            for name in nd.int_out:
+                out[name] = table[:, j].astype(np.int64)
+                j += 1
+        return out
+
+    def close(self) -> None:
+        for nd in reversed(list(self.nodes.values())):
+            nd.inst.close()
+        self.nodes = {}
+
+    def __enter__(self) -> "Chain":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def simulate(
     accelerometer: Values,
     gravity: Values,
@@ -117,103 +250,12 @@ def simulate(
 ) -> dict[str, np.ndarray]:
     """Run the bench for `duration` s sampled at `rate` Hz (step 1/rate): every output by name, and "time".
 
-    Each values argument holds start values by variable name (parameters and
-    unconnected inputs such as supply_voltage), a Preset or a preset name.
     `native` takes the FMUs from build/native/; `accelerometer_fmu` replaces
     the accelerometer's FMU by another file.
     """
     n = _steps(duration, rate)
-    h = 1.0 / rate
-    starts = {
-        "gravity": resolve(gravity, "GravitySource"),
-        "accelerometer": resolve(accelerometer, "Accelerometer"),
-        "adc": resolve(adc, "ArduinoADC"),
-    }
-    conns = ssp_pack.connections()
-    for s, sc, e, ec in conns:
-        if ec in starts[e]:
-            raise UserError(f"{e}: {ec} is connected to {s}.{sc}; it cannot be given a start value")
-    nodes: dict[str, _Node] = {}
-    try:
-        for name in _chain_order():
-            ident = COMPONENTS[name]
-            path = Path(accelerometer_fmu) if (name == "accelerometer" and accelerometer_fmu) else fmu_path(ident, native)
-            start = dict(starts[name])
-            feeds = [(s, sc, ec) for s, sc, e, ec in conns if e == name]
-            for s, sc, ec in feeds:  # initialised on the upstream outputs: the chain starts settled
-                start[ec] = nodes[s].inst.get(sc)[0]
-            try:
-                inst = Instance(path, name, start=start)
-            except KeyError as e:
-                raise UserError(f"{name}: {e.args[0]}") from None
-            except FmuError as e:
-                raise UserError(f"{name} ({path.name}): {e}") from None
-            outs = [v for v in inst.md.modelVariables if v.causality == "output"]
-            node = _Node(name, inst, [v.name for v in outs if v.type == "Real"], [v.name for v in outs if v.type == "Integer"])
-            for s, sc, ec in feeds:
-                node.in_vrs.append(inst.vr(ec))
-                node.in_src.append((s, nodes[s].real_out.index(sc)))
-            nodes[name] = node
-        return _run(list(nodes.values()), n, h, progress)
-    finally:
-        for node in reversed(list(nodes.values())):
-            node.inst.close()
-
-
-def _run(chain: list[_Node], n: int, h: float, progress: bool) -> dict[str, np.ndarray]:
-    names = [(nd, nd.real_out, nd.int_out) for nd in chain]
-    if len({x for _, r, i in names for x in (*r, *i)} | {"time"}) != 1 + sum(len(r) + len(i) for _, r, i in names):
-        raise RuntimeError("two FMUs of the bench have an output of the same name")
-    calls = []
-    for nd in chain:
-        raw = nd.inst.raw
-        calls.append((
-            nd,
-            raw.setReal,
-            [nd.inst.vr(x) for x in nd.real_out],
-            [nd.inst.vr(x) for x in nd.int_out],
-        ))
-    rows: dict[str, list] = {nd.name: [] for nd in chain}
-    latest: dict[str, list] = {}
-    for nd, _, rv, iv in calls:  # the initial point
-        latest[nd.name] = nd.inst.raw.getReal(rv) if rv else []
-        rows[nd.name].append(list(latest[nd.name]) + (list(nd.inst.raw.getInteger(iv)) if iv else []))
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n, unit="sample", desc="bench", initial=1)
-    k = 1
-    try:
-        for k in range(1, n):
-            for nd in chain:
-                nd.inst.step(h)
-            for nd, set_real, rv, iv in calls:
-                raw = nd.inst.raw
-                if nd.in_vrs:
-                    set_real(nd.in_vrs, [latest[s][i] for s, i in nd.in_src])
-                r = raw.getReal(rv) if rv else []
-                latest[nd.name] = r
-                rows[nd.name].append(list(r) + (list(raw.getInteger(iv)) if iv else []))
-            if bar is not None and k % 1000 == 0:
-                bar.update(1000)
-    except FmuError as e:
-        raise UserError(f"the bench stopped at t = {k * h:g} s: {e}") from None
-    except Exception as e:  # fmpy's own exception for a failed get/set: add what the FMUs logged
-        logged = "; ".join(m for nd in chain for m in nd.inst.messages[-3:])
-        raise UserError(f"the bench stopped at t = {k * h:g} s: {e} ({logged or 'nothing logged'})") from None
-    finally:
-        if bar is not None:
-            bar.update(n - bar.n)
-            bar.close()
-    out: dict[str, np.ndarray] = {"time": np.arange(n) * h}
-    for nd in chain:
-        table = np.array(rows[nd.name], dtype=float)
-        for j, name in enumerate(nd.real_out):
-            out[name] = table[:, j].copy()
-        for j, name in enumerate(nd.int_out):
-            out[name] = table[:, len(nd.real_out) + j].astype(np.int64)
-    return out
+    with Chain(accelerometer, gravity, adc, rate, native, accelerometer_fmu) as chain:
+        return chain.as_series(chain.samples(n, progress))
 
 
 # -- the SSP in real engines ---------------------------------------------------------

@@ -438,63 +438,22 @@ class BenchStream:
 
 
 class _ChunkedBench:
-    """The bench of harness.bench.simulate, kept alive between chunks so that the
-    simulated sensor (filter state, noise generators) goes on from one chunk to
-    the next.  `bench.simulate` runs a whole duration at once; this follows its
-    timing exactly (tests/test_emulate.py checks sample for sample): k = 0 is
-    the initial point, then every FMU steps h with its inputs held, and the
-    new outputs are passed down the chain (ssp/SystemStructure.ssd's
-    connections) before they are read."""
+    """The bench of harness.bench, kept alive between chunks so that the simulated
+    sensor (filter state, noise generators) goes on from one chunk to the next:
+    the same `bench.Chain` that `bench.simulate` runs, so the emulator streams the
+    samples `simulate` returns (tests/test_emulate.py checks sample for sample)."""
 
     def __init__(self, scenario) -> None:
-        from . import bench, ssp_pack
-        from .fmu import Instance, fmu_path
+        from . import bench
 
         args = scenario.arguments()
-        native = bool(args.get("native"))
-        self.h = 1.0 / float(args["rate"])
-        conns = ssp_pack.connections()
-        names = list(ssp_pack.components())
-        order: list[str] = []
-        while len(order) < len(names):  # each component after those that feed it
-            ready = [c for c in names if c not in order and {s for s, _, e, _ in conns if e == c} <= set(order)]
-            if not ready:
-                raise RuntimeError("ssp/SystemStructure.ssd has a loop: the bench must be a chain")
-            order.extend(ready)
-        self.nodes = []  # (instance, input names, [(upstream index, output name)], real outputs)
-        index: dict[str, int] = {}
-        for name in order:
-            start = bench.resolve(args[name], bench.COMPONENTS[name])
-            feeds = [(s, sc, ec) for s, sc, e, ec in conns if e == name]
-            for s, sc, ec in feeds:  # initialised on the upstream outputs: the chain starts settled
-                start[ec] = self.nodes[index[s]][0].get(sc)[0]
-            inst = Instance(fmu_path(bench.COMPONENTS[name], native), name, start=start)
-            index[name] = len(self.nodes)
-            self.nodes.append((inst, [ec for _, _, ec in feeds], [(index[s], sc) for s, sc, _ in feeds]))
-        self.adc = self.nodes[index["adc"]][0]
-        self._first = True
-
-    def _counts(self):
-        return self.adc.get("x_counts", "y_counts", "z_counts")
+        self.chain = bench.Chain(
+            args["accelerometer"], args["gravity"], args["adc"], float(args["rate"]), native=bool(args.get("native"))
+        )
+        self._cols = [self.chain.names.index(c) for c in ("x_counts", "y_counts", "z_counts")]
 
     def next(self, n: int) -> np.ndarray:
-        out = np.empty((n, 3), dtype=np.int64)
-        i = 0
-        if self._first and n > 0:
-            out[0] = self._counts()
-            self._first, i = False, 1
-        h = self.h
-        setters = [(inst.setter(ins) if ins else None, [(self.nodes[j][0], sc) for j, sc in src])
-                   for inst, ins, src in self.nodes]
-        for k in range(i, n):
-            for inst, _, _ in self.nodes:
-                inst.step(h)
-            for set_in, src in setters:
-                if set_in is not None:
-                    set_in([up.get(sc)[0] for up, sc in src])
-            out[k] = self._counts()
-        return out
+        return self.chain.samples(n)[:, self._cols].astype(np.int64)
 
     def close(self) -> None:
-        for inst, _, _ in reversed(self.nodes):
-            inst.close()
+        self.chain.close()

@@ -170,12 +170,18 @@ def test_reset_on_open_and_the_sensor_goes_on(tmp_path, emu):
     e.stop()
     assert first[:7] == second[:7] and second[6] == b"t_ms,x,y,z\r\n"
     assert second[7].startswith(b"0,")  # millis() starts again after the reset
-    rows = [s for s in e.sent() if s["kind"] == "row" and s["delivered"]]
-    sessions = [s["session"] for s in rows]
+    rows = [s for s in e.sent() if s["kind"] == "row"]
+    delivered = [s for s in rows if s["delivered"]]
+    sessions = [s["session"] for s in delivered]
     assert sessions[0] == 1 and 2 in sessions
     # the simulated sensor does not restart: sample numbers go on across the reset
-    samples = [s["sample"] for s in rows]
-    assert samples == list(range(len(samples)))
+    # (a row still in the pty when the host closes it is lost, as on a real UNO,
+    # and recorded as not delivered; the next session goes on after it)
+    assert [s["sample"] for s in rows] == list(range(len(rows)))
+    samples = [s["sample"] for s in delivered]
+    assert samples == sorted(set(samples)) and samples[0] == 0
+    last_first = max(s["sample"] for s in delivered if s["session"] == 1)
+    assert min(s["sample"] for s in delivered if s["session"] == 2) > last_first
 
 
 def test_a_hangup_removes_the_port_and_brings_it_back(tmp_path, emu):
