@@ -245,41 +245,20 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                                stopTime));
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    GUARD(fmi2EnterInitializationMode, MASK_fmi2EnterInitializationMode);
-    fmi2Status s = settle(g, inner.fmi2EnterInitializationMode(g->inner));
-    if (s <= fmi2Warning)
-        g->state = ST_INIT;
-    return s;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    GUARD(fmi2ExitInitializationMode, MASK_fmi2ExitInitializationMode);
-    fmi2Status s = settle(g, inner.fmi2ExitInitializationMode(g->inner));
-    if (s <= fmi2Warning)
-        g->state = ST_STEP;
-    return s;
-}
-
-fmi2Status fmi2Terminate(fmi2Component c)
-{
-    GUARD(fmi2Terminate, MASK_fmi2Terminate);
-    fmi2Status s = settle(g, inner.fmi2Terminate(g->inner));
-    if (s <= fmi2Warning)
-        g->state = ST_TERMINATED;
-    return s;
-}
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    GUARD(fmi2Reset, MASK_fmi2Reset);
-    fmi2Status s = settle(g, inner.fmi2Reset(g->inner));
-    if (s <= fmi2Warning)
-        g->state = ST_INSTANTIATED;
-    return s;
-}
+/* A life-cycle call: forwarded; when it succeeds the instance moves to `next`. */
+#define TRANSITION(fn, next)                              \
+    fmi2Status fn(fmi2Component c)                        \
+    {                                                     \
+        GUARD(fn, MASK_##fn);                             \
+        fmi2Status s = settle(g, inner.fn(g->inner));     \
+        if (s <= fmi2Warning)                             \
+            g->state = (next);                            \
+        return s;                                         \
+    }
+TRANSITION(fmi2EnterInitializationMode, ST_INIT)
+TRANSITION(fmi2ExitInitializationMode, ST_STEP)
+TRANSITION(fmi2Terminate, ST_TERMINATED)
+TRANSITION(fmi2Reset, ST_INSTANTIATED)
 
 #define GETTER(fn, T)                                                                         \
     fmi2Status fn(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, T value[])    \
