@@ -10,7 +10,7 @@ from fmpy.validation import validate_fmu
 
 from fmu_src.adc.definition import ADC
 from fmu_src.common.rng import Generator
-from harness.fmu import FmuError, Instance, fmu_path
+from harness.fmu import FmuError, Instance
 
 COUNTS = ("x_counts", "y_counts", "z_counts")
 

@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 from fmu_src.gravity.definition import GRAVITY
 from fmu_src.gravity.model import sincos_deg
 from harness import orientations, presets
-from harness.fmu import FmuError, Instance, fmu_path
+from harness.fmu import FmuError, Instance
 
 GRS80 = dict(gamma_equator=9.780327, beta1=0.0053024, beta2=5.8e-6, free_air_gradient=3.086e-6)
 

@@ -282,7 +282,7 @@ def test_many_instances_in_one_process_are_independent():
 
 
 def test_wrong_guid_is_refused():
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="[Ii]nstantiate"):  # fmpy: fmi2Instantiate returned NULL
         Raw(native("Accelerometer"), "g", guid="{00000000-0000-0000-0000-000000000000}")
 
 

@@ -108,7 +108,7 @@ def render(c: cal_mod.Calibration, out, checks) -> str:
                               + [f"resid {a}" for a in axes] + ["|a| (g)"], prow))
     if checks:
         lines.append("")
-        lines.append(f"re-simulated through the FMU chain with the calibrated parameters (mean counts, sim - log):")
+        lines.append("re-simulated through the FMU chain with the calibrated parameters (mean counts, sim - log):")
         lines.append(format_table(["log", "orientation", "line"] + [f"sim {a}" for a in axes] + [f"diff {a}" for a in axes],
                                   [[Path(k.log).name, k.orientation, k.first_line] + [f"{v:.2f}" for v in k.simulated]
                                    + [f"{d:+.3f}" for d in k.difference] for k in checks]))
