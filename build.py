@@ -70,9 +70,13 @@ def fmi_headers() -> Path:
 def compile_guard(out: Path) -> Path:
     """The C guard that fronts every pythonfmu binary (fmu_src/common/guard.c)."""
     out.parent.mkdir(parents=True, exist_ok=True)
+    sys.path.insert(0, str(ROOT))
+    from fmu_src.common.description import LOG_CATEGORIES
+
     common = ROOT / "fmu_src" / "common"
+    categories = ",".join(f'"{name}"' for name in LOG_CATEGORIES)
     cmd = [
-        "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11",
+        "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11", f"-DADXL_LOG_CATEGORIES={categories}",
         f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
     ]
     subprocess.run(cmd, check=True)

@@ -30,7 +30,7 @@ typedef struct {
     double bias, tcb, stg, sens, tcs;
     double sigma; /* stationary noise rms at Vs_ref */
     double tau;   /* filter time constant */
-    double e, q;  /* exp(-h/tau), sqrt(1 - exp(-2h/tau)) for the step size h below */
+    double e, q;  /* exp(-h/tau), sqrt(-expm1(-2h/tau)) = sqrt(1 - exp(-2h/tau)) for the step size h below */
 } Axis;
 
 struct Model {
@@ -192,7 +192,7 @@ void model_step(Model *m, double t, double h, double *v)
         for (int c = 0; c < m->channels; c++) {
             Axis *a = &m->axes[c];
             a->e = exp(-h / a->tau);
-            a->q = sqrt(1.0 - exp(-2.0 * h / a->tau));
+            a->q = sqrt(-expm1(-2.0 * h / a->tau)); /* model.py: no cancellation for tiny h */
         }
         m->h = h;
     }

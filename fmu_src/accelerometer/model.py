@@ -134,8 +134,10 @@ class AccelerometerModel:
     def step(self, t, h, ax, ay, az, T, Vs, st) -> tuple:
         """Eqs. 1-9 over one communication step of length h (inputs held)."""
         if h != self._h:
+            # sqrt(1 - exp(-2h/tau)) as sqrt(-expm1(-2h/tau)): the same number, without the
+            # cancellation that freezes the noise for tiny h (1 - exp(-1e-300) is 0)
             self._decay = [
-                (math.exp(-h / a[12]), math.sqrt(1.0 - math.exp(-2.0 * h / a[12]))) for a in self.axes
+                (math.exp(-h / a[12]), math.sqrt(-math.expm1(-2.0 * h / a[12]))) for a in self.axes
             ]
             self._h = h
         xs = self._inputs(ax, ay, az, T, Vs, st)

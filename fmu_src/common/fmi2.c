@@ -233,7 +233,8 @@ static int validate(const Instance *c, const int *vrs, int count, char *why, siz
 
 static const char *type_name(int type) { return type == ADXL_REAL ? "Real" : type == ADXL_INTEGER ? "Integer" : "Boolean"; }
 
-/* "[3, 7]": the value references that are not of the given type (slave.py's list). */
+/* "[39 (bandwidth_x is Real), 4294967295 (no such variable)]": the value
+ * references that are not of the given type, and why (slave.py's list). */
 static int wrong_type(const fmi2ValueReference vr[], size_t nvr, int type, char *out, size_t n)
 {
     int bad = 0;
@@ -242,8 +243,13 @@ static int wrong_type(const fmi2ValueReference vr[], size_t nvr, int type, char 
     for (size_t i = 0; i < nvr; i++) {
         if (vr[i] < MODEL_N_VARS && MODEL_VARS[vr[i]].type == type)
             continue;
-        if (len + 16 < n)
-            len += (size_t)snprintf(out + len, n - len, "%s%u", bad ? ", " : "[", (unsigned)vr[i]);
+        if (len + 96 < n) {
+            if (vr[i] < MODEL_N_VARS)
+                len += (size_t)snprintf(out + len, n - len, "%s%u (%s is %s)", bad ? ", " : "[", (unsigned)vr[i],
+                                        MODEL_VARS[vr[i]].name, type_name(MODEL_VARS[vr[i]].type));
+            else
+                len += (size_t)snprintf(out + len, n - len, "%s%u (no such variable)", bad ? ", " : "[", (unsigned)vr[i]);
+        }
         bad++;
     }
     if (bad && len + 2 < n)
@@ -349,24 +355,33 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component component)
     return fmi2OK;
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component component)
+/* Validate, configure, seed and initialise the model from the present values
+ * (slave.py's _initialise): deterministic, so the initial outputs read in
+ * initialization mode are the ones exitInitializationMode starts from. */
+static fmi2Status initialise(Instance *c, const char *refusal)
 {
     char why[1024];
-    double *v;
-    ENTER(fmi2ExitInitializationMode, MASK_fmi2ExitInitializationMode);
-    v = c->core.vals;
+    double *v = c->core.vals;
     if (validate(c, MODEL_PARAMETERS, MODEL_N_PARAMETERS, why, sizeof why) ||
         validate(c, MODEL_INPUTS, MODEL_N_INPUTS, why, sizeof why))
-        return model_fail(c, "initialisation refused: %s", why);
+        return model_fail(c, "%s: %s", refusal, why);
     model_configure(c->model, v);
     if (model_check_inputs(c->model, v, why, sizeof why))
-        return model_fail(c, "initialisation refused: %s", why);
+        return model_fail(c, "%s: %s", refusal, why);
 #if MODEL_HAS_SEED
     model_seed(c->model, (uint64_t)v[MODEL_VR_SEED]);
 #endif
     model_initialize(c->model, c->core.time, v);
     c->core.stale = 0;
     c->core.dirty = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component component)
+{
+    ENTER(fmi2ExitInitializationMode, MASK_fmi2ExitInitializationMode);
+    if (initialise(c, "initialisation refused") != fmi2OK)
+        return fmi2Error;
     c->core.mode = MODE_STEP;
     c->core.state = ST_STEP;
     return fmi2OK;
@@ -400,7 +415,16 @@ static fmi2Status get_values(Instance *c, int type, const fmi2ValueReference vr[
             c->core.state = state;
         return fmi2Error;
     }
+    if (c->core.stale && c->core.mode == MODE_INIT) /* the initial outputs (initial="calculated") */
+        return initialise(c, "the initial outputs cannot be computed");
     if (c->core.stale && c->core.mode == MODE_STEP) {
+        if (c->core.dirty) {
+            char why[1024];
+            if (validate(c, MODEL_PARAMETERS, MODEL_N_PARAMETERS, why, sizeof why))
+                return model_fail(c, "outputs not updated: %s", why);
+            model_configure(c->model, c->core.vals);
+            c->core.dirty = 0;
+        }
         model_outputs(c->model, c->core.time, c->core.vals);
         c->core.stale = 0;
     }
@@ -562,18 +586,8 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
         model_configure(c->model, v);
         c->core.dirty = 0;
     }
-    if (!model_inputs_ok(c->model, v)) {
-        if (!validate(c, MODEL_INPUTS, MODEL_N_INPUTS, why, sizeof why)) {
-            size_t len = (size_t)snprintf(why, sizeof why, "inputs [");
-            for (int i = 0; i < MODEL_N_INPUTS && len + 40 < sizeof why; i++) {
-                char r[32];
-                len += (size_t)snprintf(why + len, sizeof why - len, "%s%s", i ? ", " : "",
-                                        value_repr(MODEL_INPUTS[i], v[MODEL_INPUTS[i]], r));
-            }
-            snprintf(why + len, sizeof why - len, "] are not valid");
-        }
-        return model_fail(c, "doStep refused at this step: %s", why);
-    }
+    if (!model_inputs_ok(c->model, v) && validate(c, MODEL_INPUTS, MODEL_N_INPUTS, why, sizeof why))
+        return model_fail(c, "doStep refused at this step: %s", why); /* the fast test decides nothing alone */
     if (model_check_inputs(c->model, v, why, sizeof why))
         return model_fail(c, "doStep refused at this step: %s", why);
     model_step(c->model, currentCommunicationPoint, communicationStepSize, v);
@@ -633,12 +647,24 @@ fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *FMUstate)
 }
 
 /* Serialized: a magic text, the GUID (a state of another model or build is
- * refused), the payload length, then the saved state's bytes. */
+ * refused), the payload length and its checksum, then the saved state's bytes. */
 typedef struct {
     char magic[16];
     char guid[40];
     uint64_t payload;
+    uint64_t checksum; /* FNV-1a of the payload: damaged bytes are refused */
 } SerialHead;
+
+static uint64_t fnv1a(const void *data, size_t n)
+{
+    const unsigned char *p = (const unsigned char *)data;
+    uint64_t h = UINT64_C(0xcbf29ce484222325);
+    for (size_t i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= UINT64_C(0x100000001b3);
+    }
+    return h;
+}
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate FMUstate, size_t *size)
 {
@@ -665,6 +691,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate FMUstate,
     memcpy(head.magic, SERIAL_MAGIC, sizeof head.magic);
     snprintf(head.guid, sizeof head.guid, "%s", MODEL_GUID);
     head.payload = saved_size();
+    head.checksum = fnv1a(s, saved_size());
     memcpy(serializedState, &head, sizeof head);
     memcpy(serializedState + sizeof head, s, saved_size());
     return fmi2OK;
@@ -692,10 +719,18 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte seria
     if (!s)
         return fail(c, "fmi2DeSerializeFMUstate: out of memory");
     memcpy(s, serializedState + sizeof head, saved_size());
-    if (s->magic != SAVED_MAGIC || !(s->core.state & (ST_INSTANTIATED | ST_INIT | ST_STEP | ST_TERMINATED)) ||
-        s->core.mode < MODE_INSTANTIATED || s->core.mode > MODE_TERMINATED) {
+    if (fnv1a(s, saved_size()) != head.checksum || s->magic != SAVED_MAGIC ||
+        !(s->core.state & (ST_INSTANTIATED | ST_INIT | ST_STEP | ST_TERMINATED)) || s->core.mode < MODE_INSTANTIATED ||
+        s->core.mode > MODE_TERMINATED) {
         free(s);
-        return fail(c, "fmi2DeSerializeFMUstate: the bytes do not hold a valid state");
+        return fail(c, "fmi2DeSerializeFMUstate: the bytes do not hold a valid state (damaged or not of this FMU)");
+    }
+    for (int i = 0; i < MODEL_N_PARAMETERS; i++) {
+        char why[512];
+        if (check_value(MODEL_PARAMETERS[i], s->core.vals[MODEL_PARAMETERS[i]], why, sizeof why)) {
+            free(s);
+            return fail(c, "fmi2DeSerializeFMUstate: the state's %s", why);
+        }
     }
     if (*FMUstate)
         fmi2FreeFMUstate(component, FMUstate);

@@ -89,13 +89,20 @@ typedef struct {
     fmi2Boolean logging_on;
     int state;
     int flagged; /* pythonfmu logged an error during the current call */
+    double time; /* the last successful communication point (fmi2LastSuccessfulTime) */
     char name[256];
 } Guard;
 
 typedef struct {
     fmi2FMUstate inner;
     int state;
+    double time;
 } SavedState;
+
+/* The LogCategories of modelDescription.xml (build.py passes them from
+ * fmu_src/common/description.py, their one home). */
+static const char *const LOG_CATEGORIES[] = {ADXL_LOG_CATEGORIES};
+#define N_LOG_CATEGORIES (sizeof LOG_CATEGORIES / sizeof LOG_CATEGORIES[0])
 
 static void host_log(Guard *g, fmi2Status status, const char *category, const char *fmt, ...)
 {
@@ -224,8 +231,19 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
                                const fmi2String categories[])
 {
     GUARD(fmi2SetDebugLogging, MASK_fmi2SetDebugLogging);
-    (void)nCategories;
-    (void)categories;
+    CHECK_ARRAY(fmi2SetDebugLogging, categories, nCategories);
+    for (size_t i = 0; i < nCategories; i++) {
+        int known = 0;
+        for (size_t k = 0; k < N_LOG_CATEGORIES; k++)
+            known |= categories[i] && strcmp(categories[i], LOG_CATEGORIES[k]) == 0;
+        if (!known) {
+            host_log(g, fmi2Error, "logStatusError",
+                     "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)",
+                     categories[i] ? categories[i] : "(null)");
+            g->state = ST_ERROR;
+            return fmi2Error;
+        }
+    }
     g->logging_on = loggingOn;
     return fmi2OK;
 }
@@ -241,6 +259,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
         g->state = ST_ERROR;
         return fmi2Error;
     }
+    g->time = startTime;
     return settle(g, inner.fmi2SetupExperiment(g->inner, toleranceDefined, tolerance, startTime, stopTimeDefined,
                                                stopTime));
 }
@@ -258,7 +277,17 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 TRANSITION(fmi2EnterInitializationMode, ST_INIT)
 TRANSITION(fmi2ExitInitializationMode, ST_STEP)
 TRANSITION(fmi2Terminate, ST_TERMINATED)
-TRANSITION(fmi2Reset, ST_INSTANTIATED)
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    GUARD(fmi2Reset, MASK_fmi2Reset);
+    fmi2Status s = settle(g, inner.fmi2Reset(g->inner));
+    if (s <= fmi2Warning) {
+        g->state = ST_INSTANTIATED;
+        g->time = 0.0;
+    }
+    return s;
+}
 
 #define GETTER(fn, T)                                                                         \
     fmi2Status fn(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, T value[])    \
@@ -308,6 +337,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     }
     fmi2Status s = inner.fmi2GetFMUstate(g->inner, &saved->inner);
     saved->state = g->state;
+    saved->time = g->time;
     *FMUstate = saved;
     return settle(g, s);
 }
@@ -325,8 +355,10 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
         return fmi2Error;
     }
     fmi2Status s = settle(g, inner.fmi2SetFMUstate(g->inner, saved->inner));
-    if (s <= fmi2Warning)
+    if (s <= fmi2Warning) {
         g->state = saved->state;
+        g->time = saved->time;
+    }
     return s;
 }
 
@@ -344,7 +376,10 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     return s;
 }
 
-/* Serialized form: one byte of guard state, then pythonfmu's bytes. */
+/* Serialized form: one byte of guard state, the last successful time (8 bytes),
+ * then pythonfmu's bytes. */
+#define HEAD (1 + sizeof(double))
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
     GUARD(fmi2SerializedFMUstateSize, MASK_fmi2FMUstate);
@@ -355,7 +390,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
         return fmi2Error;
     }
     fmi2Status s = settle(g, inner.fmi2SerializedFMUstateSize(g->inner, saved->inner, &n));
-    *size = n + 1;
+    *size = n + HEAD;
     return s;
 }
 
@@ -363,12 +398,13 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
 {
     GUARD(fmi2SerializeFMUstate, MASK_fmi2FMUstate);
     SavedState *saved = (SavedState *)FMUstate;
-    if (!saved || !saved->inner || !serializedState || size < 1) {
+    if (!saved || !saved->inner || !serializedState || size < HEAD) {
         host_log(g, fmi2Error, "logStatusError", "fmi2SerializeFMUstate: no state or buffer given");
         return fmi2Error;
     }
     serializedState[0] = (fmi2Byte)saved->state;
-    return settle(g, inner.fmi2SerializeFMUstate(g->inner, saved->inner, serializedState + 1, size - 1));
+    memcpy(serializedState + 1, &saved->time, sizeof(double));
+    return settle(g, inner.fmi2SerializeFMUstate(g->inner, saved->inner, serializedState + HEAD, size - HEAD));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
@@ -376,24 +412,43 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 {
     GUARD(fmi2DeSerializeFMUstate, MASK_fmi2FMUstate);
     int st;
-    if (!serializedState || size < 2 || !FMUstate) {
+    if (!serializedState || size <= HEAD || !FMUstate) {
         host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate: %zu bytes is not a state", size);
+        g->state = ST_ERROR;
         return fmi2Error;
     }
     st = (unsigned char)serializedState[0];
     if (st != ST_INSTANTIATED && st != ST_INIT && st != ST_STEP && st != ST_TERMINATED) {
         host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate: not a state of this FMU (tag %d)", st);
+        g->state = ST_ERROR;
         return fmi2Error;
     }
     SavedState *saved = (SavedState *)calloc(1, sizeof *saved);
     if (!saved)
         return fmi2Error;
-    fmi2Status s = inner.fmi2DeSerializeFMUstate(g->inner, serializedState + 1, size - 1, &saved->inner);
+    fmi2Status s = inner.fmi2DeSerializeFMUstate(g->inner, serializedState + HEAD, size - HEAD, &saved->inner);
     if (s > fmi2Warning || g->flagged) {
         free(saved);
         return settle(g, s > fmi2Warning ? s : fmi2Error);
     }
+    /* pythonfmu decodes the bytes without checking what they hold: try the state
+     * on the instance and put the present one back, so that a damaged state is
+     * refused here, with the slave's reason, rather than at fmi2SetFMUstate. */
+    fmi2FMUstate present = NULL;
+    int bad = inner.fmi2GetFMUstate(g->inner, &present) > fmi2Warning;
+    if (!bad) {
+        bad = inner.fmi2SetFMUstate(g->inner, saved->inner) > fmi2Warning || g->flagged;
+        g->flagged = 0;
+        inner.fmi2SetFMUstate(g->inner, present);
+        inner.fmi2FreeFMUstate(g->inner, &present);
+    }
+    if (bad) {
+        inner.fmi2FreeFMUstate(g->inner, &saved->inner);
+        free(saved);
+        return settle(g, fmi2Error);
+    }
     saved->state = st;
+    memcpy(&saved->time, serializedState + 1, sizeof(double));
     if (*FMUstate)
         fmi2FreeFMUstate(c, FMUstate);
     *FMUstate = saved;
@@ -439,8 +494,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         g->state = ST_ERROR;
         return fmi2Error;
     }
-    return settle(g, inner.fmi2DoStep(g->inner, currentCommunicationPoint, communicationStepSize,
-                                      noSetFMUStatePriorToCurrentPoint));
+    fmi2Status s = settle(g, inner.fmi2DoStep(g->inner, currentCommunicationPoint, communicationStepSize,
+                                              noSetFMUStatePriorToCurrentPoint));
+    if (s <= fmi2Warning)
+        g->time = currentCommunicationPoint + communicationStepSize;
+    return s;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
@@ -461,7 +519,14 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
     GUARD(fmi2GetRealStatus, MASK_fmi2Status);
-    return settle(g, inner.fmi2GetRealStatus(g->inner, s, value));
+    CHECK_ARRAY(fmi2GetRealStatus, value, 1);
+    if (s != fmi2LastSuccessfulTime) {
+        host_log(g, fmi2Error, "logStatusError", "fmi2GetRealStatus: only fmi2LastSuccessfulTime is provided");
+        g->state = ST_ERROR;
+        return fmi2Error;
+    }
+    *value = g->time;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)

@@ -14,6 +14,7 @@ such a log into the fmi2Error return of the call that caused it.
 """
 from __future__ import annotations
 
+import json
 import math
 from typing import Any, Optional
 
@@ -71,12 +72,23 @@ class ModelSlave(Fmi2Slave):
             return None
 
     # -- get / set ----------------------------------------------------------
+    def _not_of_type(self, kind: str, vrs) -> str:
+        """ "[39 (bandwidth_x is Real), 4294967295 (no such variable)]": why each VR is refused."""
+        items = []
+        for vr in vrs:
+            if vr not in self._by_type[kind]:
+                vr &= 0xFFFFFFFF  # pythonfmu hands the unsigned VR over as a C int
+                var = self._vars[vr] if vr < len(self._vars) else None
+                items.append(f"{vr} ({var.name} is {var.type})" if var else f"{vr} (no such variable)")
+        return "[" + ", ".join(items) + "]"
+
     def _get(self, kind: str, vrs) -> list:
         if not self._by_type[kind].issuperset(vrs):
-            bad = [vr for vr in vrs if vr not in self._by_type[kind]]
-            self._error(f"get{kind}: value references {bad} are not {kind} variables of this model")
+            self._error(f"get{kind}: value references {self._not_of_type(kind, vrs)} are not {kind} variables of this model")
             return [False if kind == "Boolean" else 0] * len(vrs)
-        if self._stale and self._mode == STEP:
+        if self._stale and self._mode in (STEP, INIT):
+            # outputs follow the supply, temperature and tunable parameters at once; in
+            # initialization mode they are the initial outputs (initial="calculated")
             self._guarded("output update", self._refresh_outputs)
         v = self._vals
         return [v[i] for i in vrs]
@@ -102,8 +114,7 @@ class ModelSlave(Fmi2Slave):
             self._stale = True
             return
         if not self._by_type[kind].issuperset(vrs):
-            bad = [vr for vr in vrs if vr not in self._by_type[kind]]
-            self._error(f"set{kind}: value references {bad} are not {kind} variables of this model")
+            self._error(f"set{kind}: value references {self._not_of_type(kind, vrs)} are not {kind} variables of this model")
             return
         new = []
         for vr, x in zip(vrs, values):
@@ -173,23 +184,29 @@ class ModelSlave(Fmi2Slave):
         return None
 
     def exit_initialization_mode(self):
-        self._guarded("exitInitializationMode", self._exit_init)
+        if self._guarded("exitInitializationMode", self._initialise, "initialisation refused"):
+            self._mode = STEP
 
-    def _exit_init(self):
+    def _initialise(self, refusal: str) -> bool:
+        """Validate, configure, seed and initialise the model from the present values.
+
+        Deterministic (the generator is seeded afresh), so the initial outputs read in
+        initialization mode are the ones exitInitializationMode then starts from.
+        """
         why = self._validate(self._params) or self._validate(self._inputs)
         if why:
-            self._error(f"initialisation refused: {why}")
-            return
+            self._error(f"{refusal}: {why}")
+            return False
         self.model.configure(self._params_dict())
         why = self.model.check_inputs(*self._input_values())
         if why:
-            self._error(f"initialisation refused: {why}")
-            return
+            self._error(f"{refusal}: {why}")
+            return False
         if "seed" in self.definition.names("parameter"):
             self.model.seed(self._vals[self.definition.vr("seed")])
         self._write_outputs(self.model.initialize(self._time, *self._input_values()))
         self._dirty = False
-        self._mode = STEP
+        return True
 
     def _write_outputs(self, out) -> None:
         vals = self._vals
@@ -198,6 +215,14 @@ class ModelSlave(Fmi2Slave):
         self._stale = False
 
     def _refresh_outputs(self):
+        if self._mode == INIT:
+            self._initialise("the initial outputs cannot be computed")
+            return
+        if self._dirty:
+            why = self._configure()
+            if why:
+                self._error(f"outputs not updated: {why}")
+                return
         self._write_outputs(self.model.outputs(self._time, *self._input_values()))
 
     def terminate(self):
@@ -221,8 +246,8 @@ class ModelSlave(Fmi2Slave):
     def _step(self, t: float, h: float) -> bool:
         inputs = self._input_values()
         why = None
-        if not self.model.inputs_ok(*inputs):
-            why = self._validate(self._inputs) or f"inputs {inputs} are not valid"
+        if not self.model.inputs_ok(*inputs):  # a fast test; the variables' own checks decide
+            why = self._validate(self._inputs)
         if why is None:
             why = self.model.check_inputs(*inputs)
         if why:
@@ -246,12 +271,52 @@ class ModelSlave(Fmi2Slave):
     def _set_fmu_state(self, state: dict) -> None:
         self._guarded("setFMUstate", self._restore, state)
 
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict) -> bytes:
+        return json.dumps(state).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict:
+        # pythonfmu calls this on the class, with no instance to log through: a bad
+        # state comes back marked, and setFMUstate refuses it with the reason
+        try:
+            state = json.loads(bytes(data).decode("utf-8"))
+        except Exception as e:
+            return {"invalid": f"the bytes are not a serialized state of this FMU ({type(e).__name__}: {e})"}
+        return state if isinstance(state, dict) else {"invalid": "the bytes are not a serialized state of this FMU"}
+
+    def _check_state(self, state) -> Optional[str]:
+        """None if `state` is a whole, valid state of this model, else why not."""
+        if not isinstance(state, dict):
+            return "not a state of this FMU"
+        if "invalid" in state:
+            return state["invalid"]
+        missing = {"vals", "mode", "dirty", "stale", "time", "model"} - set(state)
+        if missing:
+            return f"not a state of this FMU (no {', '.join(sorted(missing))})"
+        vals = state["vals"]
+        if not isinstance(vals, list) or len(vals) != len(self._vars):
+            return f"the state holds {len(vals) if isinstance(vals, list) else 'no'} values, this model has {len(self._vars)}"
+        if state["mode"] not in (INSTANTIATED, INIT, STEP, TERMINATED):
+            return f"unknown mode {state['mode']!r} in the state"
+        for i in self._params:
+            why = self._vars[i].check(vals[i])
+            if why:
+                return f"the state's {why}"
+        try:  # the model's part must load into a model configured with the state's parameters
+            probe = self.model_type()
+            probe.configure({self._vars[i].name: vals[i] for i in self._params})
+            probe.set_state(state["model"])
+        except Exception as e:
+            return f"the state's model part does not load ({type(e).__name__}: {e})"
+        return None
+
     def _restore(self, state: dict) -> None:
-        vals = list(state["vals"])
-        if len(vals) != len(self._vars):
-            self._error(f"setFMUstate: the state holds {len(vals)} values, this model has {len(self._vars)}")
+        why = self._check_state(state)
+        if why:
+            self._error(f"the FMU state is refused: {why}")
             return
-        self._vals = vals
+        self._vals = list(state["vals"])
         self._mode = state["mode"]
         self.model.configure(self._params_dict())
         self.model.set_state(state["model"])

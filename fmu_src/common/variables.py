@@ -79,8 +79,11 @@ class Var:
         unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
         if self.type == "Boolean":
             return "true or false"
-        lo = "" if self.min is None else (f"> {self.min:g}" if self.min_exclusive else f">= {self.min:g}")
-        hi = "" if self.max is None else f"<= {self.max:g}"
+        def num(x) -> str:  # integers in full (2147483647, not 2.14748e+09)
+            return str(x) if isinstance(x, int) else f"{x:g}"
+
+        lo = "" if self.min is None else (f"> {num(self.min)}" if self.min_exclusive else f">= {num(self.min)}")
+        hi = "" if self.max is None else f"<= {num(self.max)}"
         if lo and hi:
             return f"{lo} and {hi}{unit}"
         if lo or hi:
