@@ -17,9 +17,10 @@ then every step takes all three FMUs from t to t + h with their inputs held
 at their values at t, and the outputs at t + h are passed down the chain
 before they are read (the ADC converts the voltage of the same instant).
 The SSP engines are Jacobi masters (fmpy: inputs from the previous
-communication point, all connectors starting at 0; libcosim the same after
-its initialisation), so their ADC sees the accelerometer one step late and
-their first few samples are a start-up transient; they return the samples
+communication point, all connectors starting at 0, so its first few samples
+are a start-up transient; libcosim the same after an initialisation that
+reads the FMUs' initial outputs, so it starts settled), so their ADC sees the
+accelerometer one step late; they return the samples
 at the ends of steps 1 .. N (t = h .. N h).  With the same seeds, fmpy
 and libcosim give the same samples after the transient (the same draws at
 each step); the Python chain pairs the accelerometer's draw of a step with
