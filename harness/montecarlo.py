@@ -79,12 +79,18 @@ def instance_rng(seed: int, index: int) -> np.random.Generator:
 def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
     """N instances around the setup's Accelerometer (seeds first, then the deviations in table order)."""
     family = tolerances.family_of(setup.preset)
+    # the tolerances move parameters a preset may leave at the FMU's defaults
+    # (ADXL335_paper sets no `channels`): draw around the whole parameter set
+    from fmu_src.accelerometer.definition import ACCELEROMETER
+
+    base = {v.name: v.start for v in ACCELEROMETER.variables if v.causality == "parameter"}
+    base.update(setup.accelerometer)
     out = []
     for i in range(n):
         rng = instance_rng(seed, i)
         accel_seed = int(rng.integers(0, MAX_SEED, endpoint=True))
         adc_seed = int(rng.integers(0, MAX_SEED, endpoint=True))
-        params, drawn = tolerances.draw(family, setup.accelerometer, rng)
+        params, drawn = tolerances.draw(family, base, rng)
         params["seed"] = accel_seed
         out.append(DeviceInstance(i, params, adc_seed, drawn))
     return out
@@ -294,12 +300,21 @@ def write_histogram(cam: Campaign, path: Path) -> Path:
     return Path(path)
 
 
-def write_outputs(cam: Campaign, out: Path) -> dict:
+def make_out_dir(out: Path) -> Path:
+    """The output directory, made now: a campaign must not run to find it cannot write."""
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
     except OSError as e:
-        raise UserError(f"--out {out}: cannot create the directory: {e.strerror or e}") from None
+        raise UserError(f"--out {out}: cannot write there: {e.strerror or e}") from None
+    return out
+
+
+def write_outputs(cam: Campaign, out: Path) -> dict:
+    out = make_out_dir(out)
     import json
 
     files = {"instances": str(write_csv(cam, out / "instances.csv")),

@@ -95,6 +95,7 @@ def render(cam: mc.Campaign) -> str:
 
 def run(args) -> int:
     setup = setup_from_args(args)
+    mc.make_out_dir(args.out)
     cam = mc.campaign(setup, args.n, args.seed, workers=args.workers, scheduler=args.scheduler,
                       progress=not args.no_progress)
     mc.write_outputs(cam, args.out)
