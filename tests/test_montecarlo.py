@@ -208,3 +208,17 @@ def test_docs_carry_the_current_table():
     text = (Path(__file__).resolve().parent.parent / "docs" / "calibration.md").read_text()
     table = text.split(tolerances.DOCS_BEGIN, 1)[1].split(tolerances.DOCS_END, 1)[0].strip()
     assert table == tolerances.markdown(), "run `python -m harness.tolerances` to update docs/calibration.md"
+
+
+def test_a_preset_that_leaves_defaults_draws_around_them():
+    """ADXL335_paper sets no `channels` or tempcos: the draw starts from the FMU's defaults."""
+    inst = mc.draw_instances(setup("ADXL335_paper"), 3, seed=4)
+    assert all(int(i.accelerometer["channels"]) == 3 for i in inst)
+    assert all(i.accelerometer["bias_z"] != 1.44 for i in inst)  # the paper's offset, moved
+
+
+def test_an_unwritable_out_is_refused_before_any_simulation(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["montecarlo", "--n", "2", "--out", str(blocker / "sub")]) == 3
+    assert "cannot write there" in capsys.readouterr().err
