@@ -181,6 +181,17 @@ def test_engines_without_noise_give_identical_counts(quiet_runs):
         assert (lc[c][STARTUP:] == w).all(), c  # and they are the hand chain's counts
 
 
+def test_libcosim_starts_settled(quiet_runs):
+    """libcosim reads the FMUs' initial outputs in initialization mode and passes them
+    on, so the chain starts settled: no start-up transient (fmpy's simulate_ssp starts
+    every connection at 0 and has one)."""
+    f, lc = quiet_runs
+    want = hand_counts(hand_volts(presets.load("ADXL335_typical").values, (0, 0, g_of(presets.load("Kyiv").values)), 3.0))
+    for c, w in zip(COUNTS, want):
+        assert (lc[c] == w).all(), c
+    assert f["z_counts"][0] != want[2]  # fmpy's transient, as documented
+
+
 def test_engines_apply_the_bindings_and_the_overrides(quiet_runs):
     f, lc = quiet_runs
     g = g_of(presets.load("Kyiv").values)  # the SSD binds Kyiv.ssv to the gravity source
