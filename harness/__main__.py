@@ -11,6 +11,23 @@ from . import verbs
 from .errors import BAD_INPUT, OK, USAGE, UserError
 
 
+class UsageError(Exception):
+    """An argparse usage error, raised instead of exiting so that main() can answer --json."""
+
+    def __init__(self, parser: argparse.ArgumentParser, message: str) -> None:
+        super().__init__(message)
+        self.parser = parser
+        self.message = message
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse.ArgumentParser whose usage errors are raised (UsageError), not printed and exited;
+    sub-parsers are of the same class (argparse makes them with type(parent))."""
+
+    def error(self, message: str):  # noqa: D102 - argparse's hook
+        raise UsageError(self, message)
+
+
 def _verb_modules():
     for info in sorted(pkgutil.iter_modules(verbs.__path__), key=lambda m: m.name):
         if not info.name.startswith("_"):
@@ -18,7 +35,7 @@ def _verb_modules():
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="python -m harness",
         description="Simulate the ADXL335/ADXL100x FMU bench, recompute the paper, log and compare real sensors.",
         epilog="Exit codes: 0 ok, 1 the check or run failed, 2 usage error, 3 bad input (file, preset, value).",
@@ -39,9 +56,35 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _wants_json(argv: list[str]) -> bool:
+    """--json (or an abbreviation argparse would accept) among the arguments, before any `--`."""
+    for a in argv:
+        if a == "--":
+            return False
+        if len(a) >= 3 and "--json".startswith(a):
+            return True
+    return False
+
+
+def _path_error(e: OSError) -> str:
+    """An OSError on a file the user named: the path(s) and the system's reason."""
+    paths = " -> ".join(str(f) for f in (e.filename, e.filename2) if f is not None)
+    reason = e.strerror or str(e)
+    return f"{paths}: {reason}" if paths else f"cannot write or read a file: {reason}"
+
+
 def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     p = parser()
-    args = p.parse_args(argv)
+    try:
+        args = p.parse_args(argv)
+    except UsageError as e:
+        # argparse's own output on stderr; with --json also one JSON object on stdout
+        e.parser.print_usage(sys.stderr)
+        print(f"{e.parser.prog}: error: {e.message}", file=sys.stderr)
+        if _wants_json(argv):
+            print(json.dumps({"ok": False, "error": e.message}))
+        return USAGE
     if not getattr(args, "_run", None):
         p.print_help(sys.stderr)
         return USAGE
@@ -54,10 +97,18 @@ def main(argv=None) -> int:
         sys.stderr.close()
         return OK
     except UserError as e:
-        if getattr(args, "json", False):
-            print(json.dumps({"ok": False, "error": str(e)}))
-        print(f"error: {e}", file=sys.stderr)
-        return BAD_INPUT
+        return _bad_input(args, str(e))
+    except OSError as e:
+        # an output directory or file the system refuses (/proc/x, a file used as a directory,
+        # no permission, disk full): bad input naming the path, not a traceback
+        return _bad_input(args, _path_error(e))
+
+
+def _bad_input(args, message: str) -> int:
+    if getattr(args, "json", False):
+        print(json.dumps({"ok": False, "error": message}))
+    print(f"error: {message}", file=sys.stderr)
+    return BAD_INPUT
 
 
 if __name__ == "__main__":

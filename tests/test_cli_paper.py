@@ -148,3 +148,10 @@ def test_bad_out_and_help(tmp_path):
     clean_error(harness("paper", "--out", f), 3, "not a directory")
     p = harness("paper", "--help")
     assert p.returncode == 0 and "examples:" in p.stdout and "--duration" in p.stdout
+
+
+def test_an_out_that_cannot_be_made_is_a_clean_error_with_json(tmp_path):
+    p = harness("paper", "--out", "/proc/adxl_no_such_dir", "--duration", "1", "--quiet", "--json")
+    clean_error(p, 3, "/proc/adxl_no_such_dir")
+    r = one_json(p)
+    assert r["ok"] is False and "/proc/adxl_no_such_dir" in r["error"]

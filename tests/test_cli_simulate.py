@@ -139,3 +139,41 @@ def test_help_has_examples():
     p = harness("simulate", "--help")
     assert p.returncode == 0
     assert "examples:" in p.stdout and "--orientation" in p.stdout and "--json" in p.stdout
+
+
+@pytest.mark.parametrize("where", ["proc", "under-a-file"])
+def test_an_output_directory_that_cannot_be_made_is_a_clean_error_naming_it(tmp_path, where):
+    if where == "proc":
+        out = "/proc/adxl_no_such_dir"  # procfs refuses mkdir whoever runs the test (root included)
+    else:
+        (tmp_path / "afile").write_text("x")
+        out = tmp_path / "afile" / "sub"
+    p = harness("simulate", "--duration", "0.1", "--out", out, "--json")
+    msg = clean_error(p, 3, str(out))
+    r = one_json(p)
+    assert r["ok"] is False and str(out) in r["error"] and str(out) in msg
+
+
+def test_an_os_error_while_writing_is_a_clean_error_naming_the_file(tmp_path):
+    (tmp_path / "simulation.csv").mkdir()  # the CSV's path is taken by a directory: open() fails late
+    p = harness("simulate", "--duration", "0.1", "--out", tmp_path, "--json")
+    clean_error(p, 3, str(tmp_path / "simulation.csv"))
+    assert one_json(p)["ok"] is False
+
+
+@pytest.mark.parametrize("args", [["--duration", "abc"], ["--no-such-option"], ["--seed", "1.5"]])
+def test_usage_errors_with_json_are_one_json_object_and_exit_2(args):
+    p = harness("simulate", "--json", *args)
+    assert p.returncode == 2, p.stderr
+    r = one_json(p)
+    assert r["ok"] is False and r["error"]
+    assert "usage:" in p.stderr and r["error"] in p.stderr and "Traceback" not in p.stderr
+    # without --json: argparse's message on stderr only
+    q = harness("simulate", *args)
+    assert q.returncode == 2 and q.stdout == "" and "usage:" in q.stderr
+
+
+def test_a_usage_error_of_the_top_level_with_json():
+    p = harness("nosuchverb", "--json")
+    assert p.returncode == 2
+    assert one_json(p)["ok"] is False and "nosuchverb" in p.stderr

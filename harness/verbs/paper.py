@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 from .. import eq4
-from ..errors import OK, UserError
+from ..errors import OK
+from ..outputs import prepare_dir
 from ..paper import run_study
 from ..summary import no_negative_zero
 
@@ -41,9 +41,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
+    out = prepare_dir(args.out, "--out")
     say = (lambda s: None) if args.quiet else (lambda s: print(f"[paper] {s}", file=sys.stderr, flush=True))
     study = run_study(out, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native,
                       progress=not args.quiet, log=say)

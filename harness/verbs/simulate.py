@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from .. import scenario
-from ..errors import OK, UserError
+from ..errors import OK
+from ..outputs import prepare_dir
 from ..paper import write_series
 from ..scenario import AXES, Scenario
 from ..summary import axis_stats, format_table
@@ -54,10 +54,7 @@ def run(args) -> int:
     s = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
                  adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native)
     s.check()  # every name and value before anything is written
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_dir(args.out, "--out")
     series = scenario.run(s, progress=None)
     csv_path = out / "simulation.csv"
     png_path = out / "simulation.png"
