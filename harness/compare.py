@@ -15,6 +15,7 @@ own with `register_band(name, provider)` or by defining
 from __future__ import annotations
 
 import importlib
+import itertools
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -29,6 +30,11 @@ from .summary import stats
 
 G_N = 9.80665
 QUANTISATION_LSB = 1.0 / math.sqrt(12.0)  # rms of a uniform error over one count
+# A measured mean is in a band when it lies within the band widened by the mean's own
+# uncertainty: BAND_SEMS standard errors of the mean (its scatter) plus half a count (a
+# truncating ADC's mean lies within 1/2 count of V 2^N/Vref - 1/2, dithered or not).
+BAND_SEMS = 3.0
+BAND_QUANTISATION = 0.5  # counts
 
 
 # -- the model's prediction -----------------------------------------------------
@@ -75,26 +81,146 @@ class Band:
     lo: dict  # axis -> lowest mean count
     hi: dict  # axis -> highest mean count
     members: dict = field(default_factory=dict)  # label -> per-axis mean counts that made the band
+    extremes: dict = field(default_factory=dict)  # axis -> what gives lo and hi (e.g. the corner combinations)
 
 
 BandProvider = Callable[[BandContext], Optional[Band]]
 
 
+# The datasheet corners of the toleranced parameters, per axis.  The zero-g level is
+# toleranced as a voltage (DS Table 1: 0 g Voltage), independent of the sensitivity,
+# while the FMU takes an input-referred bias = (V0 - Vs_ref/2) / S: so the corner
+# presets' biases are turned back into V0 with their own sensitivity, and each
+# combination gets bias = (V0 - Vs_ref/2) / S with its own S.
+ZERO_G = "zero_g"
+# The parameters besides the zero-g level that move a settled static reading of axis {a}
+# (MODEL.md eqs. 2-4 and 7; the filter, the noise and the self-test do not, at rest with
+# the self-test off); {b} runs over the two other axes.
+STATIC_PARAMETERS = ("sensitivity_{a}", "misalignment_{a}{b}", "cross_axis_{a}{b}", "nonlinearity_{a}", "full_scale",
+                     "tc_bias_{a}", "tc_sensitivity_{a}")
+
+
+def _zero_g(values: dict, axis: str) -> float:
+    """The 0 g output voltage at the supply reference (V) of a parameter set."""
+    return values["supply_reference"] / 2.0 + values[f"sensitivity_{axis}"] * values[f"bias_{axis}"]
+
+
+def corner_ranges(lo_values: dict, hi_values: dict, axis: str) -> dict:
+    """The toleranced parameters that move a static reading of `axis`, each with its two
+    datasheet corners (the values in the min and the max preset that differ):
+    {name: (a, b)}; the bias appears as ZERO_G_{axis} in volts (see ZERO_G)."""
+    names = []
+    for pattern in STATIC_PARAMETERS:
+        for other in (b for b in AXES if b != axis):
+            name = pattern.format(a=axis, b=other)
+            if name not in names:
+                names.append(name)
+    out = {}
+    for name in names:
+        a, b = lo_values.get(name), hi_values.get(name)
+        if a is not None and b is not None and a != b:
+            out[name] = (a, b)
+    v0 = (_zero_g(lo_values, axis), _zero_g(hi_values, axis))
+    if v0[0] != v0[1]:
+        out[f"{ZERO_G}_{axis}"] = v0
+    return out
+
+
+def static_volts(values: dict, force, temperature: float, supply: float) -> tuple:
+    """The settled, noise-free output voltages (vx, vy, vz) of a parameter set for a static
+    specific force (m/s^2): the Accelerometer's own equations (fmu_src.accelerometer.model,
+    MODEL.md eqs. 1-9) at initialisation, with the noise off and the self-test off."""
+    from fmu_src.accelerometer.model import AccelerometerModel
+
+    m = AccelerometerModel()
+    m.configure({**values, "noise_enabled": False})
+    return m.initialize(0.0, float(force[0]), float(force[1]), float(force[2]), float(temperature), float(supply), False)[3:]
+
+
+def expected_mean_count(volts: float, vref: float, bits: int) -> float:
+    """The mean count of a truncating ADC (count = floor(V 2^N / Vref + noise)) over a
+    dithered reading: V 2^N / Vref - 1/2, within the rails.  Undithered, the mean is
+    floor(V 2^N / Vref), within 1/2 count of this; compare's membership test allows that."""
+    full = 2 ** int(bits)
+    return min(max(volts * full / vref - 0.5, 0.0), full - 1.0)
+
+
+def _with_corner(base: dict, combo: dict, axis: str) -> dict:
+    v = {**base, **{k: x for k, x in combo.items() if not k.startswith(ZERO_G)}}
+    key = f"{ZERO_G}_{axis}"
+    v0 = combo.get(key, _zero_g(base, axis))
+    v[f"bias_{axis}"] = (v0 - v["supply_reference"] / 2.0) / v[f"sensitivity_{axis}"]
+    return v
+
+
+def _static_setup(s: Scenario):
+    """What a static reading of the scenario needs: the base parameters (the scenario's preset
+    with its overrides), the specific force (m/s^2), the temperature, the ADC bits and vref."""
+    from fmu_src.gravity.model import specific_force
+
+    from .gravity import from_values
+
+    s.check()
+    base = {**scenario.accelerometer_values(s.accelerometer), **s.accelerometer_overrides}
+    temperature = float(scenario.load(s.accelerometer, "Accelerometer").values.get("temperature", 25.0))
+    temperature = float(s.accelerometer_overrides.get("temperature", temperature))
+    g = from_values(scenario.load(s.gravity, "GravitySource").values)
+    ang = scenario.orientation_angles(s.orientation)
+    force = specific_force(g, ang["roll"], ang["pitch"])
+    bits, vref = scenario.adc_settings(s)
+    return base, force, temperature, bits, vref
+
+
+def static_counts(values: dict, s: Scenario, axes=AXES) -> dict:
+    """The expected mean counts per axis of a parameter set on the scenario's bench, static,
+    settled and noise-free (see static_volts, expected_mean_count)."""
+    _, force, temperature, bits, vref = _static_setup(s)
+    v = static_volts(values, force, temperature, s.supply)
+    return {a: expected_mean_count(v[AXES.index(a)], vref, bits) for a in axes}
+
+
 def corner_band(ctx: BandContext) -> Optional[Band]:
-    """The datasheet corners: {family}_min, {family}_typical and {family}_max simulated
-    for the log's orientation and supply; per axis the lowest and highest mean count.
-    None when the family has no corner presets."""
+    """The datasheet corner band: per axis, the lowest and highest expected mean count over
+    every combination of the datasheet corners ({family}_min and {family}_max) of each
+    toleranced parameter that moves that axis (zero-g level, sensitivity, the four coupling
+    terms, nonlinearity, full scale, tempcos), computed exactly from the model's static
+    equations (noise off, filter settled) at the log's orientation, supply, temperature and
+    ADC.  A static reading is monotonic in each of those parameters over the datasheet
+    ranges, so the extremes lie at such corner combinations.  None when the family lacks a
+    min or a max preset."""
     known = scenario.names("Accelerometer")
-    corners = [n for n in (f"{ctx.family}_min", f"{ctx.family}_typical", f"{ctx.family}_max") if n in known]
-    if not any(n.endswith(("_min", "_max")) for n in corners):
+    lo_name, hi_name, typ_name = f"{ctx.family}_min", f"{ctx.family}_max", f"{ctx.family}_typical"
+    if lo_name not in known or hi_name not in known:
         return None
+    s = ctx.scenario
+    base, force, temperature, bits, vref = _static_setup(s)
+    lo_values, hi_values = scenario.accelerometer_values(lo_name), scenario.accelerometer_values(hi_name)
+    lo, hi, extremes = {}, {}, {}
+    for a in ctx.axes:
+        ranges = corner_ranges(lo_values, hi_values, a)
+        names = list(ranges)
+        best_lo = best_hi = None
+        for pick in itertools.product((0, 1), repeat=len(names)):
+            combo = {n: ranges[n][k] for n, k in zip(names, pick)}
+            c = expected_mean_count(static_volts(_with_corner(base, combo, a), force, temperature, s.supply)[AXES.index(a)],
+                                    vref, bits)
+            if best_lo is None or c < best_lo[0]:
+                best_lo = (c, combo)
+            if best_hi is None or c > best_hi[0]:
+                best_hi = (c, combo)
+        lo[a], hi[a] = best_lo[0], best_hi[0]
+        extremes[a] = {"lo": best_lo[1], "hi": best_hi[1], "combinations": 2 ** len(names)}
     members = {}
-    for name in corners:
-        p = predict(ctx.scenario.with_(accelerometer=name), ctx.axes)
-        members[name] = p.counts
-    lo = {a: min(m[a] for m in members.values()) for a in ctx.axes}
-    hi = {a: max(m[a] for m in members.values()) for a in ctx.axes}
-    return Band("corners", "datasheet corners " + ", ".join(corners) + " simulated at the log's orientation and supply", lo, hi, members)
+    for name in (lo_name, typ_name, hi_name):
+        if name in known:
+            members[name] = static_counts(scenario.accelerometer_values(name), s, ctx.axes)
+    return Band(
+        "corners",
+        f"the datasheet corners ({lo_name}, {hi_name}): per axis the extremes over every combination of the "
+        "min/max of each toleranced parameter that moves that axis (zero-g level, sensitivity, couplings, "
+        "nonlinearity, full scale, tempcos), static and noise-free from the model's equations at the log's "
+        "orientation, supply and ADC",
+        lo, hi, members, extremes)
 
 
 BAND_PROVIDERS: dict[str, BandProvider] = {"corners": corner_band}
@@ -123,6 +249,11 @@ def band_provider(name: str) -> BandProvider:
             raise UserError(f"band {name!r} is not available in this build ({_PLUGINS[name]}.compare_band is missing)")
         return fn
     raise UserError(f"unknown band {name!r}; known: {', '.join(band_names())}")
+
+
+def band_margin(sem_counts: float) -> float:
+    """How far outside a band's edge a measured mean may lie and still be in it (counts)."""
+    return BAND_SEMS * float(sem_counts) + BAND_QUANTISATION
 
 
 # -- the supply estimate ------------------------------------------------------------
@@ -222,12 +353,14 @@ class AxisResult:
     model_g_paper: float
     model_g_atmega: float
     model_reading_g: float  # the Accelerometer's own a_out
+    counts_sem: float = 0.0  # standard error of the mean, std / sqrt(n)
     band_lo_counts: Optional[float] = None
     band_hi_counts: Optional[float] = None
     band_lo_g_paper: Optional[float] = None
     band_hi_g_paper: Optional[float] = None
     band_lo_g_atmega: Optional[float] = None
     band_hi_g_atmega: Optional[float] = None
+    band_margin_counts: Optional[float] = None  # the widening of the band for this mean
     in_band: Optional[bool] = None
 
 
@@ -413,7 +546,7 @@ def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, 
         means.append(cs.mean)
         sems.append(cs.std / math.sqrt(cs.n))
         ar = AxisResult(
-            axis=a, n=cs.n, counts_mean=cs.mean, counts_std=cs.std,
+            axis=a, n=cs.n, counts_mean=cs.mean, counts_std=cs.std, counts_sem=sems[-1],
             g_paper_mean=conv(cs.mean, eq4.PAPER), g_paper_std=cs.std * lsb[eq4.PAPER],
             g_atmega_mean=conv(cs.mean, eq4.ATMEGA), g_atmega_std=cs.std * lsb[eq4.ATMEGA],
             model_counts=model.counts[a], model_g_paper=conv(model.counts[a], eq4.PAPER),
@@ -423,7 +556,8 @@ def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, 
             ar.band_lo_counts, ar.band_hi_counts = band.lo[a], band.hi[a]
             ar.band_lo_g_paper, ar.band_hi_g_paper = conv(band.lo[a], eq4.PAPER), conv(band.hi[a], eq4.PAPER)
             ar.band_lo_g_atmega, ar.band_hi_g_atmega = conv(band.lo[a], eq4.ATMEGA), conv(band.hi[a], eq4.ATMEGA)
-            ar.in_band = bool(band.lo[a] <= cs.mean <= band.hi[a])
+            ar.band_margin_counts = band_margin(sems[-1])
+            ar.in_band = bool(band.lo[a] - ar.band_margin_counts <= cs.mean <= band.hi[a] + ar.band_margin_counts)
         results.append(ar)
     supply_est = None
     if len(axes) == 3:

@@ -5,6 +5,7 @@ from pathlib import Path
 from typing import Optional
 
 from . import eq4
+from .compare import BAND_QUANTISATION, BAND_SEMS
 from .paper import ERROR_DEFINITIONS, PAPER_FIG4, PAPER_GRAVITY_KYIV, PAPER_MODEL, TABLES, Study
 
 # ADXL335 datasheet (PAPER.md "Other ADXL335 datasheet facts"): the bandwidth without an
@@ -268,7 +269,11 @@ def render(study: Study) -> str:
     st = study.comparison.settings
     add(f"`python -m harness compare harness/data/paper_reported.csv`: the model `{st.preset}` at the log's "
         f"orientation ({grp.orientation}) and supply ({st.supply:g} V), gravity `{st.gravity}`. The band is "
-        + (grp.band.description if grp.band else "not available") + ".")
+        + (grp.band.description if grp.band else "not available") + "."
+        + (f" A measured mean is inside when it lies within the band widened by {BAND_SEMS:g} standard errors of "
+           f"the mean plus {BAND_QUANTISATION:g} count (the truncating ADC's quantisation); the paper gives one "
+           "reading, so the margin is " + " / ".join(f"{a.band_margin_counts:.2f}" for a in grp.axes) + " count (X / Y / Z)."
+           if grp.band and grp.axes and grp.axes[0].band_margin_counts is not None else ""))
     add("")
     add(markdown_table(
         ["axis", "measured counts", "model counts", "band (counts)", "measured g (2^N - 1)", "measured g (2^N)",

@@ -1,6 +1,7 @@
 """`python -m harness compare LOG`: the paper's log, multi-position logs, and every kind of bad log."""
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -66,7 +67,9 @@ def test_the_band_holds_the_typical_prediction_and_the_papers_counts(paper):
     for ax in g["axes"]:
         lo, hi = ax["band_lo_counts"], ax["band_hi_counts"]
         assert lo < ax["model_counts"] < hi
-        assert ax["in_band"] is (lo <= ax["counts_mean"] <= hi)
+        # one reading: no scatter, only half a count of quantisation
+        assert ax["counts_sem"] == 0 and ax["band_margin_counts"] == 0.5
+        assert ax["in_band"] is (lo - 0.5 <= ax["counts_mean"] <= hi + 0.5)
         assert ax["band_lo_g_paper"] == pytest.approx(eq4(lo, 0.3, 1023), rel=1e-9)
     assert paper["all_in_band"] is True
 
@@ -183,3 +186,125 @@ def test_check_fails_when_a_mean_lies_outside_the_band(tmp_path):
 def test_help_has_examples():
     p = harness("compare", "--help")
     assert p.returncode == 0 and "examples:" in p.stdout and "LOG" in p.stdout
+
+
+# -- the datasheet corner band ------------------------------------------------------------
+def corner_values():
+    """Per toleranced quantity of the ADXL335, its two datasheet corners, from the presets:
+    the zero-g level as a voltage (bias = (V0 - Vs_ref/2)/S in the presets)."""
+    lo, hi = (presets.load(n).values for n in ("ADXL335_min", "ADXL335_max"))
+    full = {"ADXL335_min": lo.get("full_scale", 3.6), "ADXL335_max": hi.get("full_scale", 3.6)}
+    out = {"full_scale": (full["ADXL335_min"], full["ADXL335_max"])}
+    for a in "xyz":
+        out[f"v0_{a}"] = tuple(1.5 + p[f"sensitivity_{a}"] * p[f"bias_{a}"] for p in (lo, hi))
+        for k in ("sensitivity", "nonlinearity"):
+            out[f"{k}_{a}"] = (lo[f"{k}_{a}"], hi[f"{k}_{a}"])
+        for b in "xyz":
+            if a != b:
+                out[f"c_{a}{b}"] = (lo[f"misalignment_{a}{b}"] + lo[f"cross_axis_{a}{b}"],
+                                    hi[f"misalignment_{a}{b}"] + hi[f"cross_axis_{a}{b}"])
+    return out
+
+
+def static_count_range(axis: str, u: tuple) -> tuple[float, float]:
+    """MODEL.md eqs. 2-9 at rest, 25 C, Vs = Vs_ref = 3 V, noise off, written out: the lowest and
+    highest V 2^10/5 - 1/2 (a dithered truncating ADC's mean) over every corner combination.
+    Misalignment and cross-axis of one pair add (eq. 2): their sum takes every value between
+    the corners' sums, and the reading is linear in it, so its two ends are enough."""
+    cv = corner_values()
+    i = "xyz".index(axis)
+    j, k = [b for b in "xyz" if b != axis]
+    found = []
+    for v0, s, nl, fs, cj, ck in itertools.product(cv[f"v0_{axis}"], cv[f"sensitivity_{axis}"], cv[f"nonlinearity_{axis}"],
+                                                   cv["full_scale"], (-1, 1), (-1, 1)):
+        bound_j = max(abs(x) for x in cv[f"c_{axis}{j}"])
+        bound_k = max(abs(x) for x in cv[f"c_{axis}{k}"])
+        w = u[i] + cj * bound_j * u["xyz".index(j)] + ck * bound_k * u["xyz".index(k)]
+        w += nl * w * w / fs
+        v = v0 + s * w
+        found.append(v * 1024 / 5 - 0.5)
+    return min(found), max(found)
+
+
+def force(orientation: str) -> tuple:
+    g = from_values(presets.load("Kyiv").values) / G_N
+    axis, sign = "xyz".index(orientation[0]), (1 if orientation.endswith("up") else -1)
+    return tuple(sign * g if n == axis else 0.0 for n in range(3))
+
+
+@pytest.mark.parametrize("orientation", ["x-down", "z-up", "y-up"])
+def test_the_corner_band_spans_every_combination_of_the_datasheet_corners(orientation):
+    from harness import compare
+    from harness.scenario import Scenario
+
+    s = Scenario(orientation=orientation, supply=3.0, duration=1.0)
+    band = compare.corner_band(compare.BandContext(s, ("x", "y", "z"), "ADXL335"))
+    for a in "xyz":
+        lo, hi = static_count_range(a, force(orientation))
+        assert band.lo[a] == pytest.approx(lo, abs=1e-6) and band.hi[a] == pytest.approx(hi, abs=1e-6), a
+    if orientation == "x-down":
+        # the audit's case: X is widest at the mixed corners, 1.35 V with 0.33 V/g and 1.65 V with 0.27 V/g
+        g = force("x-down")[0]
+        assert band.lo["x"] == pytest.approx((1.35 + 0.33 * (g - 0.003 * g * g / 3.0)) * 1024 / 5 - 0.5, abs=1e-6)
+        assert band.hi["x"] == pytest.approx((1.65 + 0.27 * (g + 0.003 * g * g / 3.0)) * 1024 / 5 - 0.5, abs=1e-6)
+        assert 208 < band.lo["x"] < 209 and 282 < band.hi["x"] < 283
+
+
+def test_the_band_edges_are_what_the_fmu_chain_puts_out_for_those_corners():
+    """The extreme corner combinations simulated through GravitySource -> Accelerometer ->
+    ArduinoADC with the noise off (accelerometer and ADC): the FMU's voltage is the band's,
+    and the ADC's count is floor(V 2^10/5), the band edge + 1/2 rounded down."""
+    from harness import compare, scenario
+    from harness.scenario import Scenario
+
+    s = Scenario(orientation="x-down", supply=3.0, duration=0.05)
+    band = compare.corner_band(compare.BandContext(s, ("x", "y", "z"), "ADXL335"))
+    for a in "xy":
+        for edge in ("lo", "hi"):
+            combo = band.extremes[a][edge]
+            over = {k: v for k, v in combo.items() if not k.startswith("zero_g")}
+            sens = over.get(f"sensitivity_{a}", 0.3)
+            over[f"bias_{a}"] = (combo[f"zero_g_{a}"] - 1.5) / sens
+            run = scenario.run(s.with_(accelerometer_overrides={**over, "noise_enabled": False},
+                                       adc_overrides={"noise_lsb": 0.0}))
+            v = float(run[f"v{a}_out"][-1])
+            c = getattr(band, edge)[a]
+            assert v * 1024 / 5 - 0.5 == pytest.approx(c, abs=1e-9), (a, edge)
+            assert int(run[f"{a}_counts"][-1]) == math.floor(c + 0.5)
+
+
+def write_device_log(path, orientation: str, overrides: dict, preset: str = "ADXL335_typical", seed: int = 5) -> None:
+    """A simulated device (noise on, 5 s at 100 Hz) written as a log."""
+    from harness import logfile, scenario
+    from harness.scenario import Scenario
+
+    run = scenario.run(Scenario(accelerometer=preset, orientation=orientation, duration=5.0, seed=seed,
+                                accelerometer_overrides=overrides))
+    with logfile.Writer(path, {"device": "ADXL335", "adc_bits": 10, "vref": 5, "supply": 3,
+                               "orientation": orientation}) as w:
+        for i in range(len(run["time"])):
+            w.row(run["time"][i], int(run["x_counts"][i]), int(run["y_counts"][i]), int(run["z_counts"][i]))
+
+
+@pytest.mark.parametrize("case, orientation, overrides, preset, good", [
+    # X 0 g at 1.65 V with 0.27 V/g, Y 0 g at 1.35 V: within the datasheet, so inside the band
+    ("mixed-corner", "x-down", {"sensitivity_x": 0.27, "bias_x": 0.15 / 0.27, "bias_y": -0.15 / 0.3}, "ADXL335_typical", True),
+    # the max corner itself sits on its own band edge: noise must not push it out
+    ("max-corner", "x-up", {}, "ADXL335_max", True),
+    ("min-corner", "z-down", {}, "ADXL335_min", True),
+    # X 0 g at 1.70 V: 50 mV beyond the datasheet's 1.65 V, 10 counts past the edge
+    ("zero-g-too-high", "x-down", {"sensitivity_x": 0.27, "bias_x": 0.20 / 0.27}, "ADXL335_typical", False),
+])
+def test_check_accepts_every_datasheet_device_and_rejects_one_outside(tmp_path, case, orientation, overrides, preset, good):
+    log = tmp_path / f"{case}.csv"
+    write_device_log(log, orientation, overrides, preset)
+    p = harness("compare", log, "--check", "--json")
+    r = one_json(p)
+    assert p.returncode == (0 if good else 1), (case, r["groups"][0]["axes"])
+    flags = {a["axis"]: a["in_band"] for a in r["groups"][0]["axes"]}
+    if good:
+        assert all(flags.values())
+    else:
+        assert flags == {"x": False, "y": True, "z": True}
+    for a in r["groups"][0]["axes"]:
+        assert a["band_margin_counts"] == pytest.approx(3 * a["counts_std"] / math.sqrt(a["n"]) + 0.5, rel=1e-9)

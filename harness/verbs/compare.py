@@ -23,7 +23,14 @@ The model runs for the log's orientation (metadata `orientation`, or the
 `orientation` column: one comparison per orientation), supply (`supply`) and
 ADC (`adc_bits`, `vref`); options override the metadata.  Measured counts are
 converted to g with eq. 4 both ways: V = c Vref/(2^N - 1) (the paper) and
-V = c Vref/2^N (the ATmega328P datasheet).  The supply estimate solves
+V = c Vref/2^N (the ATmega328P datasheet).  The `corners` band is, per axis,
+the lowest and highest mean count over every combination of the datasheet
+corners (ADXL335_min, ADXL335_max) of each toleranced parameter that moves
+the axis (zero-g voltage, sensitivity, couplings, nonlinearity, ...), static
+and noise-free from the model's equations at the log's orientation and
+supply; a measured mean is in the band within 3 standard errors of the mean
+plus half a count (`--band montecarlo`: Monte Carlo percentiles instead, the
+same margin).  The supply estimate solves
 |a(Vs)| = g_local/g_n under the ratiometric model (zero g at Vs/2, sensitivity
 S Vs/Vs_ref); its uncertainty comes from each mean's scatter and the 1/sqrt(12)
 LSB quantisation.  Bad lines are listed with their line numbers and skipped.
@@ -70,10 +77,11 @@ def render(c: cmp.Comparison) -> str:
                    f"g_local {g.g_local:.5f} m/s^2 = {g.g_local / cmp.G_N:.5f} g")
         out.append("counts:")
         out.append(format_table(
-            ["axis", "n", "mean", "std", "model", "band lo", "band hi", "in band"],
-            [[a.axis, a.n, _f(a.counts_mean, "{:.2f}"), _f(a.counts_std, "{:.2f}"), _f(a.model_counts, "{:.2f}"),
-              _f(a.band_lo_counts, "{:.2f}"), _f(a.band_hi_counts, "{:.2f}"),
-              "-" if a.in_band is None else ("yes" if a.in_band else "NO")] for a in g.axes]))
+            ["axis", "n", "mean", "std", "sem", "model", "band lo", "band hi", "+- margin", "in band"],
+            [[a.axis, a.n, _f(a.counts_mean, "{:.2f}"), _f(a.counts_std, "{:.2f}"), _f(a.counts_sem, "{:.3f}"),
+              _f(a.model_counts, "{:.2f}"), _f(a.band_lo_counts, "{:.2f}"), _f(a.band_hi_counts, "{:.2f}"),
+              _f(a.band_margin_counts, "{:.2f}"), "-" if a.in_band is None else ("yes" if a.in_band else "NO")]
+             for a in g.axes]))
         out.append("g (eq. 4: 2^N - 1 | ATmega: 2^N):")
         out.append(format_table(
             ["axis", "mean", "std", "mean 2^N", "std 2^N", "model", "model 2^N", "FMU a_out", "band (2^N - 1)"],
@@ -85,7 +93,8 @@ def render(c: cmp.Comparison) -> str:
         if g.band is None:
             out.append("band: none for this device (no datasheet corner presets)")
         else:
-            out.append(f"band: {g.band.description}")
+            out.append(f"band: {g.band.description}; a mean is in the band within {cmp.BAND_SEMS:g} standard errors "
+                       f"of the mean + {cmp.BAND_QUANTISATION:g} count (the margin)")
         se = g.supply
         if se is not None:
             if se.value is None:
