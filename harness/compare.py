@@ -400,6 +400,7 @@ class Comparison:
     problems: list  # [{line, reason, text}]
     settings: Settings
     groups: list
+    warnings: list = field(default_factory=list)  # sentences: what may make the comparison misleading
 
     def all_in_band(self) -> Optional[bool]:
         flags = [a.in_band for g in self.groups for a in g.axes if a.in_band is not None]
@@ -476,20 +477,80 @@ def settings_for(log: logfile.Log, preset=None, gravity="Kyiv", supply=None, adc
     return Settings(preset, gravity, float(supply), int(bits), float(vref), sens, sources)
 
 
-def _groups(log: logfile.Log, orientation: Optional[str]) -> list[tuple[str, str, list]]:
+def _groups(rows: list, metadata: dict, orientation: Optional[str]) -> list[tuple[str, str, list]]:
     """(orientation, where it came from, rows) per orientation in the log."""
     if orientation is not None:
-        return [(orientation, "option", log.rows)]
+        return [(orientation, "option", rows)]
     by: dict[str, list] = {}
-    for r in log.rows:
+    for r in rows:
         if r.orientation is not None:
             by.setdefault(r.orientation, []).append(r)
     if by:
-        return [(o, "orientation column", rows) for o, rows in by.items()]
-    meta = log.metadata.get("orientation")
+        return [(o, "orientation column", rs) for o, rs in by.items()]
+    meta = metadata.get("orientation")
     if meta:
-        return [(meta, "log metadata", log.rows)]
-    return [("z-up", "default (the log names no orientation)", log.rows)]
+        return [(meta, "log metadata", rows)]
+    return [("z-up", "default (the log names no orientation)", rows)]
+
+
+def _line_texts(path: Path) -> list[str]:
+    try:
+        return path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return []
+
+
+def _known_orientation_rows(log: logfile.Log) -> tuple[list, list]:
+    """(rows whose orientation cell names a known orientation or is absent, Problems for the others):
+    an unknown name in one row is a bad line (MODEL.md: reported with its line number), not the
+    end of the whole log."""
+    known = set(scenario.orientation_names())
+    good, bad = [], []
+    texts = None
+    for r in log.rows:
+        if r.orientation is None or r.orientation in known:
+            good.append(r)
+            continue
+        if texts is None:
+            texts = _line_texts(log.path)
+        text = texts[r.line - 1] if 0 < r.line <= len(texts) else ""
+        bad.append(logfile.Problem(r.line, logfile.BAD_ORIENTATION, text,
+                                   f"orientation = {r.orientation!r} is not a known orientation; known: "
+                                   + ", ".join(scenario.orientation_names())))
+    return good, bad
+
+
+def _warnings(log: logfile.Log, rows: list, st: Settings, preset_option: Optional[str], orientation: Optional[str],
+              axes: tuple) -> list[str]:
+    """What the log's metadata and rows say that may make the comparison misleading."""
+    out = []
+    device = log.metadata.get("device", "").strip()
+    if device and preset_option is None and not st.sources["preset"].startswith("log metadata"):
+        line = _metadata_line(log.path, "device")
+        out.append(f"{log.path}, line {line}: device {device!r} names no Accelerometer preset "
+                   f"(known: {', '.join(scenario.names('Accelerometer'))}); comparing with {st.preset} instead "
+                   "(choose one with --preset)")
+    meta = log.metadata.get("orientation", "").strip()
+    column = sorted({r.orientation for r in rows if r.orientation is not None})
+    if meta and column and orientation is None and any(o != meta for o in column):
+        line = _metadata_line(log.path, "orientation")
+        out.append(f"{log.path}, line {line}: metadata orientation {meta!r} contradicts the orientation column "
+                   f"({', '.join(column)}); the column is used")
+    top = 2 ** int(st.adc_bits) - 1
+    for a in AXES:
+        at = [r.line for r in rows if getattr(r, a) in (0, top)]
+        if at and a in axes:
+            rails = sorted({getattr(r, a) for r in rows if getattr(r, a) in (0, top)})
+            out.append(f"{a}: {len(at)} of {len(rows)} rows at the ADC rail {' and '.join(map(str, rails))} "
+                       f"(0..{top}; first at line {at[0]}): the signal may be clipped, and its mean and "
+                       "std biased")
+    absent = [a for a in AXES if a not in axes]
+    if absent:
+        used = [a for a in absent if any(getattr(r, a) != 0 for r in rows)]
+        if used:
+            out.append(f"{st.preset} has {len(axes)} channel(s) ({', '.join(axes)}): the log's "
+                       f"{', '.join(used)} column(s) hold counts but are not compared; is the preset right?")
+    return out
 
 
 def compare(
@@ -511,26 +572,31 @@ def compare(
     log = logfile.read(path)
     if orientation is not None:
         scenario.orientation_angles(orientation)  # an unknown name fails before anything runs
-    problems = [{"line": p.line, "reason": p.reason, "text": p.text, "detail": getattr(p, "detail", "")} for p in log.problems]
-    if not log.rows:
-        listed = "; ".join(str(p) for p in log.problems[:5]) or "no data lines after the header"
-        raise UserError(f"{path}: no valid rows to compare ({len(log.problems)} bad lines: {listed})")
+        rows, bad = list(log.rows), []
+    else:
+        rows, bad = _known_orientation_rows(log)
+    found = sorted(list(log.problems) + bad, key=lambda p: p.line)
+    problems = [{"line": p.line, "reason": p.reason, "text": p.text, "detail": getattr(p, "detail", "")} for p in found]
+    if not rows:
+        listed = "; ".join(str(p) for p in found[:5]) or "no data lines after the header"
+        raise UserError(f"{path}: no valid rows to compare ({len(found)} bad lines: {listed})")
     st = settings_for(log, preset, gravity, supply, adc_bits, vref)
     provider = band_provider(band)
     values = scenario.accelerometer_values(st.preset)
     axes = AXES[: int(values["channels"])]
+    warnings = _warnings(log, rows, st, preset, orientation, axes)
     groups = []
-    for name, source, rows in _groups(log, orientation):
+    for name, source, group_rows in _groups(rows, log.metadata, orientation):
         try:
             scenario.orientation_angles(name)
         except UserError as e:
-            line = rows[0].line if source == "orientation column" else _metadata_line(path, "orientation")
+            line = group_rows[0].line if source == "orientation column" else _metadata_line(path, "orientation")
             raise UserError(f"{path}, line {line}: {e}") from None
         s = Scenario(accelerometer=st.preset, gravity=st.gravity, orientation=name, supply=st.supply,
                      duration=duration, rate=rate, seed=seed, native=native,
                      adc_overrides={"bits": st.adc_bits, "vref": st.vref})
-        groups.append(_compare_group(rows, name, source, s, st, values, axes, provider))
-    return Comparison(str(path), len(log.rows), problems, st, groups)
+        groups.append(_compare_group(group_rows, name, source, s, st, values, axes, provider))
+    return Comparison(str(path), len(rows), problems, st, groups, warnings)
 
 
 def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, axes, provider) -> GroupResult:

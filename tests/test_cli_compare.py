@@ -308,3 +308,77 @@ def test_check_accepts_every_datasheet_device_and_rejects_one_outside(tmp_path, 
         assert flags == {"x": False, "y": True, "z": True}
     for a in r["groups"][0]["axes"]:
         assert a["band_margin_counts"] == pytest.approx(3 * a["counts_std"] / math.sqrt(a["n"]) + 0.5, rel=1e-9)
+
+
+# -- bad orientation rows and warnings ------------------------------------------------------
+def test_an_unknown_orientation_in_one_row_is_a_skipped_bad_line_not_the_end_of_the_log(tmp_path):
+    log = tmp_path / "multi.csv"
+    lines = MULTI.splitlines()
+    lines.insert(8, "0.035,307,307,368,sideways")  # becomes line 9, between the two positions
+    log.write_text("\n".join(lines) + "\n")
+    p = harness("compare", log, "--json")
+    r = one_json(p)
+    assert p.returncode == 0, p.stderr
+    assert [(x["line"], x["reason"]) for x in r["problems"]] == [
+        (8, "non-numeric"), (9, "bad orientation"), (10, "wrong field count")]
+    bad = r["problems"][1]
+    assert "sideways" in bad["detail"] and "z-up" in bad["detail"] and bad["text"] == "0.035,307,307,368,sideways"
+    assert {g["orientation"]: g["n_rows"] for g in r["groups"]} == {"z-up": 2, "x-down": 3}
+    assert r["rows"] == 5
+    text = harness("compare", log)
+    assert text.returncode == 0 and "skipped line 9: bad orientation" in text.stdout
+
+
+def test_an_orientation_option_overrides_the_column_so_no_row_is_bad(tmp_path):
+    log = tmp_path / "one.csv"
+    log.write_text("t_s,x,y,z,orientation\n0,307,307,368,sideways\n0.01,307,307,368,z-up\n")
+    r = one_json(harness("compare", log, "--orientation", "z-up", "--json"))
+    assert r["problems"] == [] and r["rows"] == 2
+
+
+WARN = """\
+# device: NOPE123
+# orientation: x-up
+# supply: 3
+t_s,x,y,z,orientation
+0.00,307,307,368,z-up
+0.01,307,306,1023,z-up
+0.02,0,307,368,z-up
+0.03,307,307,368,z-up
+"""
+
+
+def test_metadata_and_rail_warnings_on_stderr_and_in_json(tmp_path):
+    log = tmp_path / "warn.csv"
+    log.write_text(WARN)
+    p = harness("compare", log, "--json")
+    r = one_json(p)
+    assert p.returncode == 0, p.stderr
+    w = r["warnings"]
+    assert len(w) == 4, w
+    device, orient, rail_x, rail_z = w
+    assert "line 1" in device and "NOPE123" in device and "ADXL335_typical" in device
+    assert r["settings"]["preset"] == "ADXL335_typical"
+    assert "line 2" in orient and "x-up" in orient and "z-up" in orient
+    assert rail_x.startswith("x:") and "rail 0" in rail_x and "line 7" in rail_x and "1 of 4" in rail_x
+    assert rail_z.startswith("z:") and "1023" in rail_z and "line 6" in rail_z
+    for x in w:
+        assert f"warning: {x}" in p.stderr
+    # a log that agrees with itself, inside the rails, with a known device: no warnings
+    good = tmp_path / "good.csv"
+    good.write_text(WARN.replace("NOPE123", "ADXL335").replace("x-up", "z-up").replace("1023", "368")
+                    .replace("0.02,0,", "0.02,307,"))
+    q = harness("compare", good, "--json")
+    assert one_json(q)["warnings"] == [] and "warning" not in q.stderr
+
+
+def test_a_single_channel_preset_on_a_three_axis_log_warns(tmp_path):
+    log = tmp_path / "three.csv"
+    log.write_text("# supply: 5\nt_s,x,y,z\n0,512,307,368\n0.01,512,306,368\n")
+    p = harness("compare", log, "--preset", "ADXL1002", "--json")
+    r = one_json(p)
+    assert p.returncode == 0, p.stderr
+    assert [a["axis"] for a in r["groups"][0]["axes"]] == ["x"]
+    (w,) = r["warnings"]
+    assert "ADXL1002" in w and "1 channel" in w and "y, z" in w
+    assert "warning: " + w in p.stderr

@@ -33,7 +33,11 @@ plus half a count (`--band montecarlo`: Monte Carlo percentiles instead, the
 same margin).  The supply estimate solves
 |a(Vs)| = g_local/g_n under the ratiometric model (zero g at Vs/2, sensitivity
 S Vs/Vs_ref); its uncertainty comes from each mean's scatter and the 1/sqrt(12)
-LSB quantisation.  Bad lines are listed with their line numbers and skipped.
+LSB quantisation.  Bad lines are listed with their line numbers and skipped
+(a row whose orientation is not a known name is one).  Warnings on stderr (and
+"warnings" in --json): a `device` that names no preset, a metadata orientation
+that the orientation column contradicts, rows at the ADC rails (0 or 2^N - 1:
+possibly clipped), count columns the preset has no channel for.
 """
 
 
@@ -123,6 +127,8 @@ def run(args) -> int:
         adc_bits=args.adc_bits, vref=args.vref, band=args.band, duration=args.duration, rate=args.rate,
         seed=args.seed, native=args.native,
     )
+    for w in c.warnings:  # on stderr whatever the output format; also in --json's "warnings"
+        print(f"warning: {w}", file=sys.stderr)
     if args.json:
         print(json.dumps({"ok": True, **c.as_dict(), "all_in_band": c.all_in_band()}))
     else:
