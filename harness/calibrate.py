@@ -58,6 +58,7 @@ COUPLING_NOTE = ("coupling c_ij = misalignment_ij + cross_axis_ij: both multiply
 REQUIRED = {f"{a}-{w}": (AXES.index(a), 1.0 if w == "up" else -1.0) for a in AXES for w in ("up", "down")}
 ALIGNED_COS = math.cos(math.radians(10.0))  # a position counts as +-axis within 10 degrees
 MAGNITUDE_TOLERANCE = 0.3  # g: how far a static position's magnitude may be from local gravity
+SUPPLY_AGREEMENT_SIGMAS = 3.0  # the axes' implied supplies agree when every pair is within this many sigma
 STATIC_STD_G = 0.05  # g: a within-position scatter above this suggests the board moved
 VERIFY_TOLERANCE = 0.5  # counts
 MIN_DOF = 2
@@ -284,10 +285,12 @@ class Calibration:
     settings: Settings
     positions: list
     axes: dict  # axis -> AxisFit
-    implied_supply: Optional[Estimate]  # mean of the axes' 2 V0
+    implied_supply: Optional[Estimate]  # mean of the axes' 2 V0 (each axis's is in axes[a].implied_supply)
     implied_supply_from_sensitivity: dict  # axis -> V, if the device had the nominal sensitivity
     coupling_note: str = COUPLING_NOTE
     warnings: list = field(default_factory=list)
+    implied_supply_spread: float = 0.0  # V, max - min of the axes' implied supplies
+    implied_supply_consistent: bool = True  # every pair within SUPPLY_AGREEMENT_SIGMAS of their errors
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -388,11 +391,76 @@ def fit(positions: list, st: Settings, magnitude_tolerance: float = MAGNITUDE_TO
         if f.sensitivity_counts_per_g.value <= 0:
             raise UserError(f"the {a} axis's fitted sensitivity is {f.sensitivity_v_per_g.value:.4g} V/g (not positive): "
                             f"are the {a}-up and {a}-down positions swapped?")
-    mean_v0 = [fits[a].implied_supply for a in axes]
-    implied = Estimate(float(np.mean([e.value for e in mean_v0])),
-                       float(math.sqrt(sum(e.se**2 for e in mean_v0)) / len(mean_v0)))
+    per_axis = {a: fits[a].implied_supply for a in axes}
+    implied = Estimate(float(np.mean([e.value for e in per_axis.values()])),
+                       float(math.sqrt(sum(e.se**2 for e in per_axis.values())) / len(per_axis)))
+    spread = max(e.value for e in per_axis.values()) - min(e.value for e in per_axis.values())
+    worst = supply_disagreement(per_axis, {a: fits[a].dof for a in axes})
+    consistent = worst is None
+    if not consistent:
+        (a, b), z = worst
+        warnings.append(
+            "the axes' zero-g levels imply different supplies (" + implied_supply_text(per_axis)
+            + f"; spread {spread:.4f} V, {a} - {b} is {'beyond' if math.isinf(z) else f'{z:.0f}'} standard errors): "
+            "their zero-g offsets differ (the datasheet allows +-150 mV on X and Y, +-300 mV on Z), so the "
+            f"mean {implied.value:.4f} V is no estimate of the supply; measure the supply instead")
     from_sens = {a: float(fits[a].sensitivity_v_per_g.value * vs_ref / float(values["sensitivity_nominal"])) for a in axes}
-    return Calibration(st, positions, fits, implied, from_sens, warnings=warnings)
+    return Calibration(st, positions, fits, implied, from_sens, warnings=warnings, implied_supply_spread=spread,
+                       implied_supply_consistent=consistent)
+
+
+def student_t_quantile(coverage: float, dof: float) -> float:
+    """The t with P(|T| <= t) = coverage for Student's t with `dof` degrees of freedom (normal
+    for dof = inf).  P(|T| <= t) = (2 / B(dof/2, 1/2)) int_0^theta cos^(dof-1) phi dphi with
+    t = sqrt(dof) tan theta: a smooth integrand on [0, pi/2), Simpson's rule, then bisection.
+    Beyond 1000 degrees of freedom the normal's quantile (within 0.5 %)."""
+    if dof > 1000:
+        lo, hi = 0.0, 40.0
+        for _ in range(200):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if math.erf(mid / math.sqrt(2.0)) < coverage else (lo, mid)
+        return (lo + hi) / 2
+    nu = float(dof)
+    norm = 2.0 * math.exp(math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(math.pi))
+
+    def covered(theta: float) -> float:
+        n = 400 * max(1, math.ceil(math.sqrt(nu) / 5))  # the integrand's peak is 1/sqrt(dof) wide
+        h = theta / n
+        f = [math.cos(k * h) ** (nu - 1) for k in range(n + 1)]
+        return norm * h / 3 * (f[0] + f[-1] + 4 * sum(f[1:-1:2]) + 2 * sum(f[2:-1:2]))
+
+    lo, hi = 0.0, math.pi / 2
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if covered(mid) < coverage else (lo, mid)
+    return math.sqrt(nu) * math.tan((lo + hi) / 2)
+
+
+def supply_disagreement(per_axis: dict, dof: Optional[dict] = None) -> Optional[tuple]:
+    """The pair of axes whose implied supplies differ most, ((a, b), z) with z the difference in
+    standard errors, when it lies beyond the SUPPLY_AGREEMENT_SIGMAS normal coverage of Student's
+    t for the pair's degrees of freedom (Welch-Satterthwaite from each fit's `dof`; a fit with
+    few positions has a poorly known standard error); None when every pair agrees."""
+    coverage = math.erf(SUPPLY_AGREEMENT_SIGMAS / math.sqrt(2.0))
+    worst = None
+    names = list(per_axis)
+    for n, a in enumerate(names):
+        for b in names[n + 1:]:
+            ea, eb = per_axis[a], per_axis[b]
+            diff = abs(ea.value - eb.value)
+            sigma = math.hypot(ea.se, eb.se)
+            z = diff / sigma if sigma > 0 else (math.inf if diff > 1e-12 * max(abs(ea.value), 1.0) else 0.0)
+            na, nb = (math.inf, math.inf) if dof is None else (float(dof[a]), float(dof[b]))
+            den = (ea.se**4 / na if ea.se else 0.0) + (eb.se**4 / nb if eb.se else 0.0)
+            nu = sigma**4 / den if den > 0 else math.inf
+            if z > student_t_quantile(coverage, nu) and (worst is None or z > worst[1]):
+                worst = ((a, b), z)
+    return worst
+
+
+def implied_supply_text(per_axis: dict) -> str:
+    """'x 3.3002 +- 0.0001, y ... V': each axis's implied supply with its standard error."""
+    return ", ".join(f"{a} {e.value:.4f} +- {e.se:.4f}" for a, e in per_axis.items()) + " V"
 
 
 # -- the parameter set ----------------------------------------------------------------

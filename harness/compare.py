@@ -34,6 +34,9 @@ QUANTISATION_LSB = 1.0 / math.sqrt(12.0)  # rms of a uniform error over one coun
 # uncertainty: BAND_SEMS standard errors of the mean (its scatter) plus half a count (a
 # truncating ADC's mean lies within 1/2 count of V 2^N/Vref - 1/2, dithered or not).
 BAND_SEMS = 3.0
+# Counts whose std is at least this (LSB) are dithered: the quantisation errors of the rows are
+# then nearly independent, and that of a mean of n rows falls as (1/sqrt(12))/sqrt(n).
+DITHER_STD_LSB = 0.5
 BAND_QUANTISATION = 0.5  # counts
 
 
@@ -268,6 +271,16 @@ class SupplyEstimate:
     systematic: dict  # label -> V with another sensitivity (the datasheet corners)
     target_g: float
     note: str = ""
+    quantisation: dict = field(default_factory=dict)  # axis -> LSB (1 sigma) used for its mean
+
+
+def quantisation_error(n: int, std: float) -> float:
+    """The rms quantisation error (LSB) of a mean of n counts: 1/sqrt(12) for one reading or
+    undithered counts (std < DITHER_STD_LSB: every row rounds the same way), and
+    (1/sqrt(12))/sqrt(n) for dithered ones (each row's error nearly independent)."""
+    if n > 1 and std >= DITHER_STD_LSB:
+        return QUANTISATION_LSB / math.sqrt(n)
+    return QUANTISATION_LSB
 
 
 def _volts(counts, vref, bits):
@@ -303,14 +316,17 @@ def estimate_supply(
     vs_ref: float,
     direction: list,
     systematic_sensitivities: Optional[dict] = None,
+    quantisation_counts: Optional[list] = None,
 ) -> SupplyEstimate:
     """Solve |a(V_s)| = g_local / g_n for V_s and propagate the uncertainty numerically.
 
     Counts -> volts with Vref / 2^N (the ATmega328P's truncating ADC, at the
     centre of each count); zero g at V_s / 2; sensitivity S_ref V_s / V_s,ref.
-    Each axis's count has an uncertainty sqrt(sem^2 + 1/12) LSB (the scatter of
-    its mean, and the quantisation); dV_s/dcount by central differences.
+    Each axis's mean count has an uncertainty sqrt(sem^2 + q^2) LSB: the scatter
+    of the mean, and the quantisation q (`quantisation_counts`, per axis; default
+    1/sqrt(12) LSB, see quantisation_error); dV_s/dcount by central differences.
     """
+    quant = list(quantisation_counts) if quantisation_counts is not None else [QUANTISATION_LSB] * len(mean_counts)
     target = g_local / G_N
     roots = eq4.supply_for_magnitude(_volts(mean_counts, vref, bits), target, s_ref, vs_ref)
     value = _pick(roots, mean_counts, vref, bits, s_ref, vs_ref, direction)
@@ -332,10 +348,11 @@ def estimate_supply(
         vd = _solve(dn, vref, bits, target, s_ref, vs_ref, direction)
         if vu is None or vd is None:
             return SupplyEstimate(value, None, roots, {}, systematic, target, "the solution is at a double root: no derivative")
-        sigma = math.sqrt(float(sem_counts[i]) ** 2 + QUANTISATION_LSB**2)
+        sigma = math.sqrt(float(sem_counts[i]) ** 2 + float(quant[i]) ** 2)
         contributions[a] = abs((vu - vd) / (2 * delta)) * sigma
     u = math.sqrt(sum(c * c for c in contributions.values()))
-    return SupplyEstimate(value, u, roots, contributions, systematic, target)
+    return SupplyEstimate(value, u, roots, contributions, systematic, target,
+                          quantisation={a: float(q) for a, q in zip(AXES, quant)})
 
 
 # -- one comparison ------------------------------------------------------------------
@@ -605,12 +622,13 @@ def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, 
     conv = lambda c, convention: float(eq4.counts_to_g(c, st.vref, st.adc_bits, st.supply, st.sensitivity, convention))  # noqa: E731
     lsb = {c: eq4.lsb_volts(st.vref, st.adc_bits, c) / st.sensitivity for c in (eq4.PAPER, eq4.ATMEGA)}
     results = []
-    means, sems = [], []
+    means, sems, quant = [], [], []
     for a in axes:
         counts = np.array([getattr(r, a) for r in rows], dtype=float)
         cs = stats(counts)
         means.append(cs.mean)
         sems.append(cs.std / math.sqrt(cs.n))
+        quant.append(quantisation_error(cs.n, cs.std))
         ar = AxisResult(
             axis=a, n=cs.n, counts_mean=cs.mean, counts_std=cs.std, counts_sem=sems[-1],
             g_paper_mean=conv(cs.mean, eq4.PAPER), g_paper_std=cs.std * lsb[eq4.PAPER],
@@ -634,7 +652,7 @@ def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, 
                 cv = scenario.accelerometer_values(corner)
                 sys_s[f"sensitivity of {corner}"] = [cv[f"sensitivity_{a}"] for a in axes]
         supply_est = estimate_supply(means, sems, st.vref, st.adc_bits, model.g_local,
-                                     values["sensitivity_nominal"], values["supply_reference"], direction, sys_s)
+                                     values["sensitivity_nominal"], values["supply_reference"], direction, sys_s, quant)
     return GroupResult(
         orientation=name, orientation_source=source, n_rows=len(rows), first_line=rows[0].line, axes=results,
         magnitude_g_paper=eq4.magnitude([r.g_paper_mean for r in results]),

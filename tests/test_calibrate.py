@@ -215,3 +215,54 @@ def test_bad_lines_are_skipped_and_named(session_log, tmp_path):
     c = calibrate.calibrate([bad])
     assert any("skipped line 100: non-numeric" in w for w in c.warnings), c.warnings
     assert sum(p.rows for p in c.positions) == 6 * REPEATS * int(SECONDS * RATE) - 1
+
+
+def test_the_implied_supply_is_given_per_axis_and_disagreeing_axes_are_flagged(session_log, tmp_path, capsys):
+    """TRUE's zero-g offsets differ per axis (bias 0.08 / -0.12 / 0.2 g), so the axes' 2 V0 differ
+    by tens of mV, far beyond their standard errors: the mean is no supply estimate."""
+    c = calibrate.calibrate([session_log])
+    truth = device()
+    per = {a: f.implied_supply for a, f in c.axes.items()}
+    for a, e in per.items():
+        # 2 V0 with V0 = Vs/2 + S (Vs/Vs_ref) bias (MODEL.md eq. 8 at u = 0)
+        expected = 2 * (SUPPLY / 2 + truth[f"sensitivity_{a}"] * SUPPLY / truth["supply_reference"] * truth[f"bias_{a}"])
+        assert abs(e.value - expected) < 5 * e.se + 1e-4, (a, e, expected)
+    values = [e.value for e in per.values()]
+    assert c.implied_supply_spread == pytest.approx(max(values) - min(values), rel=1e-12)
+    assert c.implied_supply_consistent is False
+    (w,) = [w for w in c.warnings if "imply different supplies" in w]
+    assert "x " in w and "y " in w and "z " in w and f"{c.implied_supply_spread:.4f}" in w
+    assert main(["calibrate", str(session_log), "--no-verify"]) == 0
+    text = capsys.readouterr().out
+    assert calibrate.implied_supply_text(per) in text and "DISAGREE" in text and "warning: the axes' zero-g" in text
+    assert main(["calibrate", str(session_log), "--no-verify", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["implied_supply_consistent"] is False and d["implied_supply_spread"] == pytest.approx(c.implied_supply_spread)
+
+
+def test_agreeing_axes_give_one_supply_estimate(tmp_path, capsys):
+    """A device whose zero-g levels are all Vs/2 (no bias) at 3.3 V: every axis implies 3.3 V
+    within its errors, no warning, and the mean is printed as the estimate."""
+    acc = {**scenario.accelerometer_values("ADXL335_typical"), "supply_voltage": 3.3}
+    log = write_log(tmp_path / "ideal.csv", acc, list(orientations.NAMES), metadata={"supply": 3.3})
+    c = calibrate.calibrate([log])
+    assert c.implied_supply_consistent is True
+    assert not any("imply different supplies" in w for w in c.warnings)
+    for f in c.axes.values():  # six positions: 2 degrees of freedom, so Student's t, not the normal
+        assert abs(f.implied_supply.value - 3.3) < calibrate.student_t_quantile(0.9973, f.dof) * f.implied_supply.se
+    assert calibrate.supply_disagreement({a: f.implied_supply for a, f in c.axes.items()},
+                                         {a: f.dof for a, f in c.axes.items()}) is None
+    assert main(["calibrate", str(log), "--no-verify"]) == 0
+    text = capsys.readouterr().out
+    assert "the axes agree within their errors" in text and "mean 3.3" in text and "DISAGREE" not in text
+    # Student's t quantiles (two-sided 95 %: 4.303 at 2 dof, 2.228 at 10; 3-sigma coverage: 19.21 at 2)
+    assert calibrate.student_t_quantile(0.95, 2) == pytest.approx(4.303, abs=1e-3)
+    assert calibrate.student_t_quantile(0.95, 10) == pytest.approx(2.228, abs=1e-3)
+    assert calibrate.student_t_quantile(math.erf(3 / math.sqrt(2)), 2) == pytest.approx(19.21, abs=1e-2)
+    assert calibrate.student_t_quantile(math.erf(3 / math.sqrt(2)), math.inf) == pytest.approx(3.0, abs=1e-9)
+    # the rule itself: 3 sigma of the difference
+    E = calibrate.Estimate
+    assert calibrate.supply_disagreement({"x": E(3.3002, 1e-4), "y": E(3.3001, 1e-4), "z": E(3.6001, 1e-4)})[0] in (("x", "z"), ("y", "z"))
+    assert calibrate.supply_disagreement({"x": E(3.30, 0.01), "y": E(3.34, 0.01)}) is None  # 2.8 sigma
+    assert calibrate.supply_disagreement({"x": E(3.30, 0.01), "y": E(3.35, 0.01)}) is not None  # 3.5 sigma
+    assert calibrate.supply_disagreement({"x": E(3.3, 0.0), "y": E(3.3, 0.0)}) is None

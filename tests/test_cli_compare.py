@@ -382,3 +382,39 @@ def test_a_single_channel_preset_on_a_three_axis_log_warns(tmp_path):
     (w,) = r["warnings"]
     assert "ADXL1002" in w and "1 channel" in w and "y, z" in w
     assert "warning: " + w in p.stderr
+
+
+# -- the supply estimate's quantisation term -------------------------------------------------
+def test_the_quantisation_of_a_mean_falls_as_one_over_sqrt_n_only_when_dithered(tmp_path):
+    n = 400
+    dithered = tmp_path / "dithered.csv"  # alternating counts: std 0.5 LSB, a dithered reading
+    dithered.write_text("# supply: 3\nt_s,x,y,z\n" + "".join(
+        f"{i / 100},{328 + i % 2},{327 + i % 2},{406 + i % 2}\n" for i in range(n)))
+    flat = tmp_path / "flat.csv"  # every row the same: the quantisation error does not average
+    flat.write_text("# supply: 3\nt_s,x,y,z\n" + "".join(f"{i / 100},328,327,406\n" for i in range(n)))
+    q = 1 / math.sqrt(12)
+    for log, expected in ((dithered, q / math.sqrt(n)), (flat, q)):
+        r = one_json(harness("compare", log, "--json"))
+        se = r["groups"][0]["supply"]
+        assert se["quantisation"] == pytest.approx({a: expected for a in "xyz"}, rel=1e-12), log.name
+    text = harness("compare", dithered).stdout
+    assert f"(1/sqrt(12))/sqrt({n}) (dithered" in text
+    assert "1/sqrt(12) (undithered" in harness("compare", flat).stdout
+    assert "1/sqrt(12) (one reading)" in harness("compare", PAPER_LOG).stdout
+
+
+def test_the_supply_uncertainty_adds_scatter_and_quantisation_per_axis():
+    """Same means, two quantisation terms: each axis's contribution scales with sqrt(sem^2 + q^2)."""
+    from harness import compare
+
+    means, sems = [328.5, 327.5, 406.5], [0.025, 0.025, 0.025]
+    args = (5.0, 10, 9.81, 0.3, 3.0, [0.0, 0.0, 1.0])
+    big = compare.estimate_supply(means, sems, *args, quantisation_counts=[compare.QUANTISATION_LSB] * 3)
+    small = compare.estimate_supply(means, sems, *args, quantisation_counts=[compare.QUANTISATION_LSB / 20] * 3)
+    default = compare.estimate_supply(means, sems, *args)
+    assert default.uncertainty == big.uncertainty and big.value == small.value
+    ratio = math.sqrt(0.025**2 + (compare.QUANTISATION_LSB / 20) ** 2) / math.sqrt(0.025**2 + compare.QUANTISATION_LSB**2)
+    for a in "xyz":
+        assert small.contributions[a] == pytest.approx(big.contributions[a] * ratio, rel=1e-9)
+    assert compare.quantisation_error(1, 0.0) == compare.quantisation_error(100, 0.49) == compare.QUANTISATION_LSB
+    assert compare.quantisation_error(100, 0.5) == pytest.approx(compare.QUANTISATION_LSB / 10, rel=1e-15)

@@ -32,7 +32,11 @@ identifiable.  Standard errors come from the residual variance and
 placements: every contiguous run of one orientation is its own position).
 Counts -> volts with Vref/2^N and the half-count offset of a truncating ADC.
 The bias is relative to the logged supply (`supply` metadata or --supply);
-the implied supply assumes the ratiometric zero-g level Vs/2.  Unless
+the implied supply assumes the ratiometric zero-g level Vs/2: it is given per
+axis (2 V0_i) with the spread, and a warning when the axes disagree beyond 3
+standard errors (3-sigma coverage of Student's t for the fits' degrees of
+freedom; then their zero-g offsets differ, and the mean says nothing
+about the supply).  Unless
 --no-verify, every position is re-simulated through the bench FMU chain with
 the written parameters and its mean counts compared with the log's.
 """
@@ -91,8 +95,15 @@ def render(c: cal_mod.Calibration, out, checks) -> str:
                                for a, f in c.axes.items() for b, e in f.coupling.items()]))
     lines.append("")
     imp = c.implied_supply
-    per = ", ".join(f"{a} {f.implied_supply.value:.4f}" for a, f in c.axes.items())
-    lines.append(f"implied supply (ratiometric, zero-g level = Vs/2): {imp.value:.4f} +- {imp.se:.4f} V ({per} V)")
+    per_axis = {a: f.implied_supply for a, f in c.axes.items()}
+    lines.append("implied supply (ratiometric, zero-g level = Vs/2), per axis: " + cal_mod.implied_supply_text(per_axis)
+                 + f"; spread {c.implied_supply_spread:.4f} V")
+    if c.implied_supply_consistent:
+        lines.append(f"  the axes agree within their errors ({cal_mod.SUPPLY_AGREEMENT_SIGMAS:g} sigma, Student's t for "
+                     f"the fits' degrees of freedom): mean {imp.value:.4f} +- {imp.se:.4f} V")
+    else:
+        lines.append(f"  the axes DISAGREE beyond their errors ({cal_mod.SUPPLY_AGREEMENT_SIGMAS:g} sigma, see the "
+                     f"warning): their mean, {imp.value:.4f} V, is not a supply estimate")
     lines.append("implied supply if the sensitivity were nominal (ratiometric S = S_nom Vs/Vs_ref): "
                  + ", ".join(f"{a} {v:.4f} V" for a, v in c.implied_supply_from_sensitivity.items()))
     lines.append("")

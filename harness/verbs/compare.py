@@ -32,8 +32,9 @@ supply; a measured mean is in the band within 3 standard errors of the mean
 plus half a count (`--band montecarlo`: Monte Carlo percentiles instead, the
 same margin).  The supply estimate solves
 |a(Vs)| = g_local/g_n under the ratiometric model (zero g at Vs/2, sensitivity
-S Vs/Vs_ref); its uncertainty comes from each mean's scatter and the 1/sqrt(12)
-LSB quantisation.  Bad lines are listed with their line numbers and skipped
+S Vs/Vs_ref); its uncertainty comes from each mean's scatter and its
+quantisation: 1/sqrt(12) LSB for one reading or undithered counts (std < 0.5
+LSB: every row rounds alike), (1/sqrt(12))/sqrt(n) for a mean of n dithered rows.  Bad lines are listed with their line numbers and skipped
 (a row whose orientation is not a known name is one).  Warnings on stderr (and
 "warnings" in --json): a `device` that names no preset, a metadata orientation
 that the orientation column contradicts, rows at the ADC rails (0 or 2^N - 1:
@@ -62,6 +63,21 @@ def add_arguments(p) -> None:
 
 def _f(x, fmt="{:.4f}") -> str:
     return "-" if x is None else fmt.format(x)
+
+
+def _quantisation_text(q: dict, g) -> str:
+    """Which quantisation term each axis's mean got: 1/sqrt(12) LSB, or that over sqrt(n) when dithered."""
+    parts = []
+    for a in g.axes:
+        if a.axis not in q:
+            continue
+        if q[a.axis] < cmp.QUANTISATION_LSB:
+            parts.append(f"{a.axis} {q[a.axis]:.4f} LSB = (1/sqrt(12))/sqrt({a.n}) (dithered: std {a.counts_std:.2f} "
+                         f">= {cmp.DITHER_STD_LSB:g} LSB)")
+        else:
+            why = "one reading" if a.n == 1 else f"undithered: std {a.counts_std:.2f} < {cmp.DITHER_STD_LSB:g} LSB"
+            parts.append(f"{a.axis} {q[a.axis]:.4f} LSB = 1/sqrt(12) ({why})")
+    return "; ".join(parts)
 
 
 def render(c: cmp.Comparison) -> str:
@@ -104,10 +120,12 @@ def render(c: cmp.Comparison) -> str:
             if se.value is None:
                 out.append(f"supply estimate: {se.note}")
             else:
-                unc = f" +/- {se.uncertainty:.3f}" if se.uncertainty is not None else ""
+                unc = f" +/- {se.uncertainty:.2g}" if se.uncertainty is not None else ""
                 other = [r for r in se.roots if abs(r - se.value) > 1e-9]
-                out.append(f"supply that makes |reading| = local gravity (ratiometric): {se.value:.3f}{unc} V (1 sigma: "
+                out.append(f"supply that makes |reading| = local gravity (ratiometric): {se.value:.4f}{unc} V (1 sigma: "
                            "count scatter and quantisation)" + (f"; the other root, {other[0]:.3f} V, points farther from gravity" if other else ""))
+                if se.quantisation:
+                    out.append("  quantisation per mean: " + _quantisation_text(se.quantisation, g))
                 for label, v in se.systematic.items():
                     out.append(f"  with the {label}: {v:.3f} V")
     flag = c.all_in_band()
