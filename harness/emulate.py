@@ -15,7 +15,15 @@ a row, and comes back on a new pty under the same link after a pause.
 
 `record` writes what was sent, one JSON object a line:
 `{"n", "kind": meta|header|row|garbage|torn, "text", "delivered", "session", "sample"}`
-("delivered": every byte went into the pty while a host had it open).
+("delivered": every byte went into the pty while a host had it open).  A pty
+drops what the host has not read when the host closes it or the pty closes,
+so when that happens a record `{"kind": "lost", "lines": [n, ...],
+"unread_bytes", "session"}` follows, naming the lines (sent before it) that
+the host never got; `arrived(records)` gives the lines it did get.  The
+summary's "rows_delivered" counts the rows the host read ("rows_lost" the
+rows written but dropped unread).  Before a hang-up (unless `drain` is off)
+and at the end of `samples` the emulator waits, up to DRAIN_S, for the host
+to read everything.
 """
 from __future__ import annotations
 
@@ -30,6 +38,7 @@ import struct
 import termios
 import time
 import tty
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, TextIO
@@ -47,7 +56,30 @@ DEFAULT_RATE_HZ = 100
 DEFAULT_BAUD = 115200
 EOL = b"\r\n"  # Serial.println
 POLL_S = 0.02  # how often the host's presence is checked while idle
-DRAIN_S = 2.0  # the longest wait for the host to read what was sent before a hang-up
+DRAIN_S = 2.0  # the longest wait for the host to read what was sent before a hang-up or the end
+CHECK_S = 0.25  # while streaming, how often the pty is asked how much the host has not read
+SETTLE_S = 0.05  # a write reaches the tty's read queue a moment after os.write returns (the kernel's flip work)
+# TIOCINQ counts only the line discipline's 4 KiB queue; when it is (nearly) full
+# more may wait in the kernel's buffers, so the count says nothing precise.
+QUEUE_FULL = 4096 - 64
+PTY_MAX_BYTES = 1 << 20  # far more than a pty holds (about 22 KB here): bytes this old have been read
+
+
+def arrived(records: list[dict]) -> list[dict]:
+    """The records (of `Emulator(record=...)`) of the lines the host got: delivered,
+    and not named by a later "lost" record."""
+    lost = {n for r in records if r["kind"] == "lost" for n in r["lines"]}
+    return [r for r in records if r["kind"] != "lost" and r["delivered"] and r["n"] not in lost]
+
+
+@dataclass
+class _Written:
+    """A line in the pty that the host may not have read yet."""
+
+    n: int  # its number in the record
+    end: int  # VirtualPort.written after its last byte
+    row: bool
+    wall: float  # time.monotonic() after the write
 
 
 @dataclass
@@ -119,9 +151,11 @@ class VirtualPort:
         self.baud = baud
         self.master: Optional[int] = None
         self.name: Optional[str] = None
+        self.written = 0  # bytes written into this pty
 
     def open(self) -> str:
         master, slave = os.openpty()
+        self.written = 0
         tty.setraw(slave)  # no echo, no CR/LF translation: bytes pass as the sketch sent them
         speed = getattr(termios, f"B{self.baud}", None)
         if speed is not None:
@@ -171,6 +205,7 @@ class VirtualPort:
             try:
                 n = os.write(self.master, view)
                 view = view[n:]
+                self.written += n
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     return False
@@ -260,18 +295,71 @@ class Emulator:
         self.lines = 0
         self.session = 0
         self.sent = 0  # samples taken from the stream (the simulated time is sent / rate)
-        self.stats = {"rows": 0, "rows_delivered": 0, "garbage": 0, "split": 0, "torn": 0, "hangups": 0, "boots": 0}
+        self.stats = {"rows": 0, "rows_delivered": 0, "rows_lost": 0, "garbage": 0, "split": 0, "torn": 0,
+                      "hangups": 0, "boots": 0}
         self._stop: Optional[int] = None
         self._hangups = sorted(self.faults.hangup_at)
+        self._unread: deque[_Written] = deque()  # lines in the pty not yet known to be read, oldest first
+        self._last_check = 0.0
 
     # -- the record -------------------------------------------------------------
     def _log(self, kind: str, data: bytes, delivered: bool, sample: Optional[int] = None, **extra) -> None:
         self.lines += 1
+        if delivered:
+            self._unread.append(_Written(self.lines, self.port.written, kind == "row", time.monotonic()))
+        self._write_record({"n": self.lines, "kind": kind, "text": data.decode("utf-8", "backslashreplace"),
+                            "delivered": delivered, "session": self.session, "sample": sample, **extra})
+
+    def _write_record(self, rec: dict) -> None:
         if self._record is not None:
-            rec = {"n": self.lines, "kind": kind, "text": data.decode("utf-8", "backslashreplace"),
-                   "delivered": delivered, "session": self.session, "sample": sample, **extra}
             self._record.write(json.dumps(rec) + "\n")
             self._record.flush()
+
+    # -- what the host has read -----------------------------------------------------
+    def _confirm(self) -> None:
+        """Forget the lines the host has certainly read, so the list stays short."""
+        self._last_check = now = time.monotonic()
+        while self._unread and self.port.written - self._unread[0].end > PTY_MAX_BYTES:
+            self._unread.popleft()
+        # what was written SETTLE_S ago has reached the read queue (or been read) by now
+        landed = None
+        for w in self._unread:
+            if w.wall > now - SETTLE_S:
+                break
+            landed = w.end
+        if landed is None:
+            return
+        u = self.port.unread()
+        if u is None or u >= QUEUE_FULL:
+            return
+        while self._unread and self._unread[0].end <= landed - u:
+            self._unread.popleft()
+
+    def _drain(self) -> bool:
+        """Wait (up to DRAIN_S) until the host has read everything; True when it has."""
+        if self.port.drain():
+            self._unread.clear()
+            return True
+        return False
+
+    def _drop_unread(self) -> None:
+        """The pty is about to drop what the host has not read (the host left, or the
+        pty closes): record those lines as lost."""
+        if not self._unread:
+            return
+        time.sleep(SETTLE_S)  # the last writes reach the read queue, where they are counted
+        u = self.port.unread()
+        if u is None or u >= QUEUE_FULL:
+            lost = list(self._unread)  # how much is unread is not known: none of them is known to be read
+        else:
+            lost = [w for w in self._unread if w.end > self.port.written - u]
+        self._unread.clear()
+        if not lost:
+            return
+        rows = sum(w.row for w in lost)
+        self.stats["rows_delivered"] -= rows
+        self.stats["rows_lost"] += rows
+        self._write_record({"kind": "lost", "lines": [w.n for w in lost], "unread_bytes": u, "session": self.session})
 
     def _line(self, kind: str, data: bytes, sample: Optional[int] = None, **extra) -> bool:
         ok = self.port.write(data + EOL)
@@ -303,8 +391,8 @@ class Emulator:
 
     def _hangup(self) -> None:
         self.stats["hangups"] += 1
-        if self.faults.drain:
-            self.port.drain()
+        if not (self.faults.drain and self._drain()):
+            self._drop_unread()
         self.port.close()
         end = time.monotonic() + self.faults.hangup_pause
         while self._stop is None and time.monotonic() < end:
@@ -329,6 +417,10 @@ class Emulator:
             if self.on_ready:
                 self.on_ready(self)
             self._loop()
+            # the pty drops what is unread when it closes: at the end of the samples wait
+            # for the host to read it all (a stop by a signal does not wait)
+            if not (self._stop is None and self.port.host_connected() and self._drain()):
+                self._drop_unread()
         finally:
             self.port.close()
             if self._record is not None:
@@ -346,7 +438,8 @@ class Emulator:
         wall0 = 0.0
         while self._stop is None and (self.samples is None or self.sent < self.samples):
             if not self.port.host_connected():
-                if connected:
+                if connected:  # the host closed the port: what it has not read is dropped
+                    self._drop_unread()
                     self.port.discard()
                 connected = False
                 time.sleep(POLL_S)
@@ -364,6 +457,8 @@ class Emulator:
             # the next sample is due k / rate simulated seconds after the boot
             if not self._sleep_until(wall0 + k / self.rate / self.speed):
                 continue
+            if time.monotonic() - self._last_check >= CHECK_S:
+                self._confirm()
             if self._hangups and self.sent / self.rate >= self._hangups[0]:
                 self._hangups.pop(0)
                 if self.faults.tear:

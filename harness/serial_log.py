@@ -342,10 +342,23 @@ class Recorder:
         self.summary.rows += 1
 
     # -- the loop -----------------------------------------------------------------
+    def _samples_done(self) -> bool:
+        return self.s.samples is not None and self.summary.rows >= self.s.samples
+
+    def _lines(self, buf: bytes) -> bytes:
+        """Handle every whole line in `buf` (up to --samples rows); the rest of it."""
+        while not self._samples_done():
+            i = buf.find(b"\n")
+            if i < 0:
+                break
+            line, buf = buf[:i], buf[i + 1:]
+            self._handle(line)
+        return buf
+
     def _done(self) -> Optional[str]:
         if self._stopping():
             return "interrupted" if self._stop.signal == signal.SIGINT else "terminated"
-        if self.s.samples is not None and self.summary.rows >= self.s.samples:
+        if self._samples_done():
             return "samples"
         if self.s.duration is not None and time.monotonic() - self.t0 >= self.s.duration:
             return "duration"
@@ -369,31 +382,27 @@ class Recorder:
                         self.summary.stopped = stop
                         break
                     try:
-                        chunk = ser.read(1)
-                        if chunk and ser.in_waiting:
-                            chunk += ser.read(ser.in_waiting)
+                        # one read per turn, of what is waiting (at least a byte, waiting up to
+                        # read_timeout): what it returns goes into buf at once, so a failure
+                        # on the next call cannot lose bytes already read
+                        buf += ser.read(max(1, ser.in_waiting))
                     except (serial.SerialException, OSError) as e:
-                        if buf:
+                        buf = self._lines(buf)  # every whole line read is used before anything else
+                        if buf and not self._samples_done():
                             self._problem(logfile.PARTIAL, buf.decode("utf-8", "backslashreplace").rstrip("\r"),
                                           "the line was cut by the disconnect", self.summary.serial_lines + 1)
                             self.summary.serial_lines += 1
-                            buf = b""
+                        buf = b""
                         ser.close()
+                        if self._samples_done():
+                            continue  # _done() ends the run
                         ser = self._reopen(_why(e))
                         if ser is None:
                             self.summary.stopped = "interrupted" if self._stopping() else "port lost"
                             break
                         self.first_line = True
                         continue
-                    buf += chunk
-                    while True:
-                        i = buf.find(b"\n")
-                        if i < 0:
-                            break
-                        line, buf = buf[:i], buf[i + 1:]
-                        self._handle(line)
-                        if self.s.samples is not None and self.summary.rows >= self.s.samples:
-                            break
+                    buf = self._lines(buf)
                     if len(buf) > MAX_LINE:
                         self.summary.serial_lines += 1
                         self._problem(logfile.TOO_LONG, buf[:200].decode("utf-8", "backslashreplace"),

@@ -219,6 +219,33 @@ def test_a_hangup_removes_the_port_and_brings_it_back(tmp_path, emu):
     assert summary["hangups"] == 1 and summary["torn"] == 1
 
 
+def test_what_the_host_never_read_is_recorded_lost(tmp_path, emu):
+    """A host that stops reading and then closes the port: the pty drops what it had
+    not read.  The record names those lines as lost and rows_delivered counts exactly
+    the rows the host received whole (real time, so the unread part stays well
+    inside the pty's 4 KiB read queue, where it can be counted)."""
+    e = emu("--boot-delay", "0.1")
+    fd = open_port(e.link)
+    rest: list = []
+    got = b"".join(read_lines(fd, 7 + 20, rest=rest))
+    got += rest[0]
+    time.sleep(0.5)  # the host stops reading; about 50 more rows go into the pty
+    os.close(fd)
+    time.sleep(0.2)
+    summary = e.stop()
+    received_rows = [x.decode() for x in got.split(b"\r\n")[7:-1]]  # whole lines only, after the announcement
+    records = e.sent()
+    arrived_rows = [r["text"] for r in em.arrived(records) if r["kind"] == "row"]
+    assert arrived_rows == received_rows, (len(arrived_rows), len(received_rows))
+    (lost,) = [r for r in records if r["kind"] == "lost"]
+    lost_rows = [r for r in records if r.get("n") in set(lost["lines"]) and r["kind"] == "row"]
+    assert len(lost_rows) >= 30 and lost["unread_bytes"] > 0
+    assert summary["rows_delivered"] == len(received_rows)
+    assert summary["rows_lost"] == len(lost_rows)
+    assert summary["rows"] == summary["rows_delivered"] + summary["rows_lost"] + sum(
+        1 for r in records if r["kind"] == "row" and not r["delivered"])
+
+
 # -- faults are what they say ------------------------------------------------------
 def test_garbage_lines_are_bad_by_construction():
     rng = random.Random(11)

@@ -10,12 +10,15 @@ import signal
 import subprocess
 import sys
 import time
+import tty
 from datetime import datetime
 from pathlib import Path
+from typing import Optional
 
 import pytest
+import serial
 
-from harness import logfile
+from harness import emulate, logfile, serial_log
 
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = [sys.executable, "-m", "harness"]
@@ -84,7 +87,8 @@ def run_log(port, out, *args, timeout=60):
 
 
 def sent_rows(records):
-    return [r for r in records if r["kind"] == "row" and r["delivered"]]
+    """The rows that reached the host (the emulator's record names those it dropped unread)."""
+    return [r for r in emulate.arrived(records) if r["kind"] == "row"]
 
 
 def as_tuple(rec):
@@ -144,7 +148,7 @@ def test_faults_every_good_row_arrives_every_bad_line_reported(tmp_path, emulato
 
     # -- every bad line that reached the logger is reported, with its line in the file ---
     last = expected[-1]["n"]
-    garbage = [x for x in records if x["kind"] == "garbage" and x["delivered"] and x["n"] < last]
+    garbage = [x for x in emulate.arrived(records) if x["kind"] == "garbage" and x["n"] < last]
     assert len(garbage) >= 10 and {x["garbage"] for x in garbage} == set(GARBAGE_REASONS)
     torn = [x for x in records if x["kind"] == "torn"]
     assert len(torn) == 1
@@ -329,3 +333,78 @@ def test_the_closing_summary_for_people(tmp_path, emulator):
         shown = ", ".join(map(str, nums[:10])) + (", ..." if len(nums) > 10 else "")
         assert f"  {reason}: {len(nums)} (lines {shown})" in r.stdout
     assert "recording" in r.stderr and r.stderr.count("\n") < 10  # progress and notes go to stderr, briefly
+
+
+def test_an_emulator_that_runs_to_its_end_delivers_every_row(tmp_path):
+    """The reproduction from the audit: `emulate --samples 200 --speed 20` runs to its
+    end and closes the port; `log` records until the port has gone.  Closing a pty
+    drops what the host has not read yet, so the emulator must wait for the host to
+    read everything first: every row sent arrives, and `rows_delivered` says so.
+    Four pairs at once: the load makes the loggers lag behind, as on a busy machine
+    (before the emulator waited, most of such runs lost rows at the end)."""
+    pairs = []
+    for i in range(4):
+        link, record, out = tmp_path / f"ttyJ{i}", tmp_path / f"sent{i}.jsonl", tmp_path / f"log{i}.csv"
+        emu = subprocess.Popen(
+            HARNESS + ["emulate", "--json", "--link", str(link), "--speed", "20", "--samples", "200",
+                       "--boot-delay", "0.2", "--record", str(record)],
+            cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        pairs.append((emu, link, record, out))
+    for emu, link, record, out in pairs:
+        deadline = time.monotonic() + 30
+        while not link.exists():
+            assert emu.poll() is None and time.monotonic() < deadline, emu.communicate()
+            time.sleep(0.02)
+    loggers = [subprocess.Popen(log_cmd(link, out, "--duration", "30", "--reconnect-timeout", "0", "--json"),
+                                cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+               for _, link, _, out in pairs]
+    for (emu, link, record, out), logger in zip(pairs, loggers):
+        e_out, e_err = emu.communicate(timeout=60)
+        l_out, l_err = logger.communicate(timeout=60)
+        assert emu.returncode == 0 and logger.returncode == 0, (e_err, l_err)
+        sent, summary = json.loads(e_out), json.loads(l_out)
+        assert sent["stopped"] == "samples" and sent["rows"] == 200
+        assert summary["stopped"] == "port lost"  # it ended because the emulator closed the port
+        log = logfile.read(out)
+        rows = [as_tuple(x) for x in sent_rows([json.loads(x) for x in record.read_text().splitlines()])]
+        assert len(rows) == 200
+        assert [(round(r.t_s * 1000), r.x, r.y, r.z) for r in log.rows] == rows, f"{out}: {len(log.rows)} of 200 rows"
+        assert sent["rows_delivered"] == summary["rows"] == 200
+        assert summary["problems"] == []
+
+
+class _HangsUpAfterARead(serial.Serial):
+    """pyserial on a real pty whose device (the test, holding the master) hangs up
+    right after the logger's first read that returns data: the pty then drops
+    what the logger has not read, and its next call fails."""
+
+    master: Optional[int] = None
+
+    def read(self, size: int = 1) -> bytes:
+        data = super().read(size)
+        if data and self.master is not None:
+            os.close(self.master)
+            self.master = None
+        return data
+
+
+def test_what_the_logger_read_before_a_hangup_is_kept(tmp_path):
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    name = os.ttyname(slave)
+    os.close(slave)
+    data = b"t_ms,x,y,z\r\n0,1,2,3\r\n10,4,5,6\r\n20,7,8,9\r\n30,1,2"
+
+    class Recorder(serial_log.Recorder):
+        def _open(self):
+            ser = _HangsUpAfterARead(self.s.port, self.s.baud, timeout=self.s.read_timeout, exclusive=True)
+            os.write(master, data)  # after the open, which flushes the port's input
+            time.sleep(0.05)  # the bytes reach the pty's read queue
+            ser.master = master
+            return ser
+
+    out = tmp_path / "log.csv"
+    s = Recorder(serial_log.Settings(port=name, out=out, reconnect_timeout=0)).run()
+    assert s.stopped == "port lost" and s.rows == 3
+    assert [(r.t_s, r.x, r.y, r.z) for r in logfile.read(out).rows] == [(0.0, 1, 2, 3), (0.01, 4, 5, 6), (0.02, 7, 8, 9)]
+    assert [(p.reason, p.text) for p in s.problems] == [(logfile.PARTIAL, "30,1,2")]  # cut by the hang-up

@@ -26,7 +26,11 @@ a bad line (wrong field count, non-numeric, out of range, not UTF-8, empty)
 before a row with probability P; --split P sends a row in two writes;
 --hangup-at T makes the port vanish at simulated time T (link removed, pty
 closed) and come back on a new pty after --hangup-pause seconds.
---record FILE writes every line sent as JSON (kind, text, delivered)."""
+--record FILE writes every line sent as JSON (kind, text, delivered), and a
+"lost" record naming the lines the pty dropped unread (the host closed the
+port, or the emulator stopped on a signal).  At the end of --samples/--duration
+it waits up to 2 s for the host to read everything before it closes the port.
+rows_delivered counts the rows the host read, rows_lost those dropped unread."""
 
 
 def _float_list(text: str) -> list[float]:
@@ -120,7 +124,8 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"sent {summary['rows']} rows ({summary['rows_delivered']} delivered), {summary['garbage']} garbage, "
+        print(f"sent {summary['rows']} rows ({summary['rows_delivered']} delivered, {summary['rows_lost']} lost unread), "
+              f"{summary['garbage']} garbage, "
               f"{summary['split']} split, {summary['hangups']} hang-up(s), {summary['simulated_s']:.2f} simulated s",
               file=sys.stderr)
     return OK
