@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, TextIO, Union
 
+from fmu_src.adc.definition import ADC
+
 from .errors import UserError
 
 # The metadata keys MODEL.md names (others are kept too, they are just not standard).
@@ -32,6 +34,9 @@ COLUMNS = ["t_s", "x", "y", "z"]
 ORIENTATION = "orientation"
 TIME_COLUMNS = {"t_s": 1, "t_ms": 1000}  # name -> divisor to seconds
 DEFAULT_ADC_MAX = 1023  # a 10-bit ADC (the ATmega328P), when the log does not say
+# adc_bits a log may give: the ArduinoADC FMU's range of `bits` (the one source), so
+# that every log read here can be compared with the model
+ADC_BITS: tuple[int, int] = (int(ADC.var("bits").min), int(ADC.var("bits").max))
 
 # Problem reasons: short, fixed categories, so a summary can count them.
 EMPTY = "empty line"
@@ -127,6 +132,11 @@ class LogError(UserError):
 
 def adc_max_from_bits(bits: int) -> int:
     return 2 ** int(bits) - 1
+
+
+def valid_adc_bits(bits: int) -> bool:
+    """Whether `bits` is in ADC_BITS."""
+    return ADC_BITS[0] <= bits <= ADC_BITS[1]
 
 
 def parse_metadata(text: str) -> Optional[tuple[str, str]]:
@@ -285,8 +295,9 @@ def _adc_max(metadata: dict[str, str], path: Path, line: int) -> int:
         b = int(bits)
     except ValueError:
         b = 0
-    if not 1 <= b <= 32:
-        raise LogError(f"{path}, line {line}: adc_bits = {bits!r}; expected an integer 1..32")
+    if not valid_adc_bits(b):
+        raise LogError(f"{path}, line {line}: adc_bits = {bits!r}; expected an integer "
+                       f"{ADC_BITS[0]}..{ADC_BITS[1]} (the ArduinoADC's bits)")
     return adc_max_from_bits(b)
 
 

@@ -309,17 +309,21 @@ class Recorder:
                 self._comment(f"from the device: {text.lstrip('#').strip()}")
             return
         key, value = kv
+        meta_key = key
         if key == "adc_bits":
             try:
                 bits = int(value)
-                if not 1 <= bits <= 32:
+                if not logfile.valid_adc_bits(bits):
                     raise ValueError
                 self.adc_max = logfile.adc_max_from_bits(bits)
             except ValueError:
-                self._warn(f"serial line {n}: the sketch announced adc_bits: {value!r}; expected 1..32, "
+                lo, hi = logfile.ADC_BITS
+                self._warn(f"serial line {n}: the sketch announced adc_bits: {value!r}; expected {lo}..{hi}, "
                            f"keeping {self.adc_max} as the largest count")
+                # the log's adc_bits stays one a reader accepts; the announcement is kept beside it
+                meta_key = "sketch_adc_bits"
         if not self.header_written:
-            self.device_meta[key] = value
+            self.device_meta[meta_key] = value
             return
         known = self.written_meta.get(f"sketch_{key}", self.written_meta.get(key))
         if known != value:

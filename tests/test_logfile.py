@@ -83,7 +83,7 @@ def test_a_line_that_is_not_utf8_is_a_problem(tmp_path):
     ("t_s,x,y\n", "line 1"),
     ("t_s,x,y,z,z\n", "line 1"),
     ("# adc_bits: ten\nt_s,x,y,z\n", "line 1: adc_bits = 'ten'"),
-    ("# adc_bits: 40\nt_s,x,y,z\n", "line 1: adc_bits = '40'; expected an integer 1..32"),
+    ("# adc_bits: 40\nt_s,x,y,z\n", "line 1: adc_bits = '40'; expected an integer"),
 ])
 def test_fatal_logs_raise_logerror_naming_file_and_line(tmp_path, text, where):
     p = write(tmp_path, text)
@@ -91,6 +91,21 @@ def test_fatal_logs_raise_logerror_naming_file_and_line(tmp_path, text, where):
         logfile.read(p)
     assert str(p) in str(e.value) and where in str(e.value)
     assert isinstance(e.value, UserError)
+
+
+def test_adc_bits_are_the_adc_fmus_range(tmp_path):
+    """A log's adc_bits: what the ArduinoADC FMU accepts as `bits` (its definition is
+    the one source), the bounds included, one beyond either refused."""
+    from fmu_src.adc.definition import ADC
+
+    lo, hi = ADC.var("bits").min, ADC.var("bits").max
+    assert logfile.ADC_BITS == (lo, hi)
+    for b in (lo, hi):
+        log = logfile.read(write(tmp_path, f"# adc_bits: {b}\nt_s,x,y,z\n0,{2 ** b - 1},0,0\n"))
+        assert log.adc_max == 2 ** b - 1 and log.problems == []
+    for b in (lo - 1, hi + 1):
+        with pytest.raises(LogError, match=rf"adc_bits = '{b}'; expected an integer {lo}\.\.{hi}"):
+            logfile.read(write(tmp_path, f"# adc_bits: {b}\nt_s,x,y,z\n"))
 
 
 def test_missing_file_is_a_logerror(tmp_path):

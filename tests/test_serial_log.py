@@ -388,12 +388,13 @@ class _HangsUpAfterARead(serial.Serial):
         return data
 
 
-def test_what_the_logger_read_before_a_hangup_is_kept(tmp_path):
+def _play(tmp_path: Path, data: bytes, **settings) -> tuple[serial_log.Summary, Path]:
+    """Record a device (this test) that sends `data` on a real pty once the logger has
+    opened it, and hangs up right after the logger's first read."""
     master, slave = os.openpty()
     tty.setraw(slave)
     name = os.ttyname(slave)
     os.close(slave)
-    data = b"t_ms,x,y,z\r\n0,1,2,3\r\n10,4,5,6\r\n20,7,8,9\r\n30,1,2"
 
     class Recorder(serial_log.Recorder):
         def _open(self):
@@ -404,7 +405,29 @@ def test_what_the_logger_read_before_a_hangup_is_kept(tmp_path):
             return ser
 
     out = tmp_path / "log.csv"
-    s = Recorder(serial_log.Settings(port=name, out=out, reconnect_timeout=0)).run()
+    return Recorder(serial_log.Settings(port=name, out=out, reconnect_timeout=0, **settings)).run(), out
+
+
+def test_what_the_logger_read_before_a_hangup_is_kept(tmp_path):
+    s, out = _play(tmp_path, b"t_ms,x,y,z\r\n0,1,2,3\r\n10,4,5,6\r\n20,7,8,9\r\n30,1,2")
     assert s.stopped == "port lost" and s.rows == 3
     assert [(r.t_s, r.x, r.y, r.z) for r in logfile.read(out).rows] == [(0.0, 1, 2, 3), (0.01, 4, 5, 6), (0.02, 7, 8, 9)]
     assert [(p.reason, p.text) for p in s.problems] == [(logfile.PARTIAL, "30,1,2")]  # cut by the hang-up
+
+
+def test_the_sketchs_adc_bits_are_checked_against_the_adc_fmu(tmp_path):
+    """The announced adc_bits sets the valid count range when the ArduinoADC FMU has
+    such a resolution (its definition is the one source); otherwise a warning, and
+    the range stays."""
+    from fmu_src.adc.definition import ADC
+
+    lo, hi = ADC.var("bits").min, ADC.var("bits").max
+    top = 2 ** hi - 1
+    s, out = _play(tmp_path, f"# adc_bits: {hi}\r\nt_ms,x,y,z\r\n0,{top},0,0\r\n".encode())
+    assert s.rows == 1 and s.problems == [] and s.warnings == []
+    assert logfile.read(out).metadata["adc_bits"] == str(hi)
+    s, out = _play(tmp_path, f"# adc_bits: {hi + 1}\r\nt_ms,x,y,z\r\n0,1023,0,0\r\n0,1024,0,0\r\n".encode())
+    assert s.rows == 1 and [p.reason for p in s.problems] == [logfile.OUT_OF_RANGE]
+    assert len(s.warnings) == 1 and f"adc_bits: '{hi + 1}'; expected {lo}..{hi}, keeping 1023" in s.warnings[0]
+    m = logfile.read(out).metadata  # the log stays readable: its adc_bits is the one in effect
+    assert (m["adc_bits"], m["sketch_adc_bits"]) == ("10", str(hi + 1))
