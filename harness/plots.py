@@ -112,7 +112,12 @@ def dot_comparison(entries: list[tuple[str, dict, str]], path: Path, title: str,
 
 def magnitudes(rows: list[dict], path: Path, title: str) -> Path:
     """Horizontal bars: |static reading| per case, against local gravity (+/- 10 %)."""
-    fig, ax = plt.subplots(figsize=(10, 0.42 * len(rows) + 1.6))
+    return _save(magnitude_figure(rows, title), path)
+
+
+def magnitude_figure(rows: list[dict], title: str):
+    """The figure of `magnitudes`; the legend sits below the axes, where no bar or label is."""
+    fig, ax = plt.subplots(figsize=(10, 0.42 * len(rows) + 2.2))
     ys = np.arange(len(rows))[::-1]
     mags = [r["magnitude_g"] for r in rows]
     ref = rows[0]["local_gravity_g"]
@@ -131,11 +136,11 @@ def magnitudes(rows: list[dict], path: Path, title: str) -> Path:
     handles, _ = ax.get_legend_handles_labels()
     handles += [Patch(color="#4c72b0", label="within 10 %: a resting accelerometer"),
                 Patch(color="#dd8452", label="not a resting accelerometer")]
-    ax.legend(handles=handles, loc="lower right", fontsize=8)
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=11)
     ax.grid(axis="x", alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, path)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))  # the bottom strip is the legend's
+    return fig
 
 
 def supply_curve(counts: list, vref: float, bits: int, s_ref: float, vs_ref: float, target: float,

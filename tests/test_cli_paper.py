@@ -155,3 +155,32 @@ def test_an_out_that_cannot_be_made_is_a_clean_error_with_json(tmp_path):
     clean_error(p, 3, "/proc/adxl_no_such_dir")
     r = one_json(p)
     assert r["ok"] is False and "/proc/adxl_no_such_dir" in r["error"]
+
+
+def test_the_magnitude_legend_covers_no_bar_and_no_label(study):
+    """paper/magnitude.png: the legend lies outside the axes, clear of every bar and its value."""
+    from harness import plots
+
+    out, _ = study
+    mrows = rows(out / "magnitude.csv")
+    for r in mrows:
+        r["magnitude_g"], r["local_gravity_g"] = float(r["magnitude_g"]), float(r["local_gravity_g"])
+    fig = plots.magnitude_figure(mrows, "title")
+    try:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        (ax,) = fig.axes
+        legends = fig.legends + ([ax.get_legend()] if ax.get_legend() else [])
+        assert len(legends) == 1
+        box = legends[0].get_window_extent(renderer)
+        assert not box.overlaps(ax.get_window_extent(renderer))
+        things = list(ax.patches) + list(ax.texts) + list(ax.get_yticklabels()) + [ax.xaxis.label]
+        assert len(ax.texts) == len(mrows)
+        for t in things:
+            assert not box.overlaps(t.get_window_extent(renderer)), t
+        fig_box = fig.bbox
+        assert fig_box.x0 <= box.x0 and box.x1 <= fig_box.x1 and fig_box.y0 <= box.y0  # inside the image
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
