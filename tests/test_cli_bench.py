@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 from harness.fmu import BUILD
 
@@ -31,9 +32,16 @@ def test_bench_json_has_every_built_fmu_and_the_ratios():
     assert acc["set_step_get_vs_empty"] == acc["set_step_get_us"] / empty["set_step_get_us"]
     native = r["ratios"]["native_vs_pythonfmu"]
     assert sorted(native) == sorted(n.split("/")[1] for n in names if n.startswith("native/"))
-    assert r["targets"] == {"issue2_accelerometer_vs_empty_set_step_get_max": 2.0,
-                            "issue6_native_vs_pythonfmu_do_step_max": 0.1}
-    assert isinstance(r["met"]["issue2"], bool)
+    assert r["targets"] == {"accelerometer_vs_empty_set_step_get_max": 2.0,
+                            "native_vs_pythonfmu_do_step_max": 0.1}
+    met = r["met"]
+    assert isinstance(met["accelerometer_vs_empty_within_2x"], bool)
+    assert met["accelerometer_vs_empty_within_2x"] is (acc["set_step_get_vs_empty"] <= 2.0)
+    if "Accelerometer" in native:
+        assert met["native_do_step_within_tenth"] is (native["Accelerometer"]["do_step_bare"] <= 0.1)
+        assert met["native_do_step_through_fmpy_within_tenth"] is (native["Accelerometer"]["do_step"] <= 0.1)
+    # descriptive names only: no internal issue numbers in what a user reads
+    assert not [k for k in list(r["targets"]) + list(met) if re.search(r"issue\d", k)]
     assert r["call_floor_us"] > 0
 
 
@@ -46,3 +54,6 @@ def test_bench_text_and_errors():
     clean_error(harness("bench", "--rounds", "0"), 3, "--rounds")
     h = harness("bench", "--help")
     assert h.returncode == 0 and "examples:" in h.stdout
+    # the help gives no fixed cost of a ctypes call (it depends on the machine): each run measures it
+    assert not re.search(r"about \d[\d.]* us", h.stdout) and "call floor" in h.stdout
+    assert "a ctypes call that does nothing (fmi2GetTypesPlatform), the call floor, costs" in p.stdout

@@ -31,8 +31,9 @@ interleaved in rounds (the order rotates each round) so that a noisy,
 shared machine slows them alike; each figure is the median over the rounds
 of the mean per-call time in a round.  `doStep` goes through fmpy's
 FMU2Slave.doStep (what a Python master pays); `bare` calls the FMU's
-fmi2DoStep through ctypes alone (the FMU's own cost plus a ctypes call, about
-0.3 us); `set+step+get` sets every Real input
+fmi2DoStep through ctypes alone (the FMU's own cost plus one ctypes call;
+every run measures that call's cost, a call into the FMU that does nothing, and
+prints it as the call floor); `set+step+get` sets every Real input
 (to its present value), steps, and gets every output (Real and Integer), as a
 master does each communication step.  build/bench/Empty.fmu is a pythonfmu FMU
 with the Accelerometer's variables and a do_step that does nothing: the floor
@@ -40,8 +41,8 @@ of a pythonfmu step on this machine.
 """
 
 STEP = 0.01  # s, the bench's communication step (100 Hz)
-ISSUE2_MAX = 2.0  # Accelerometer set+step+get vs Empty set+step+get
-ISSUE6_MAX = 0.1  # native doStep vs pythonfmu doStep
+ACCEL_VS_EMPTY_MAX = 2.0  # target: Accelerometer set+step+get within 2x the Empty FMU's
+NATIVE_VS_PYTHONFMU_MAX = 0.1  # target: the native Accelerometer's doStep within 1/10 of the pythonfmu one
 EMPTY = "Empty"
 
 
@@ -212,9 +213,9 @@ def report(subs: list[Subject], rounds: int, steps: int, floor: list[float]) -> 
                     "do_step_bare": med[s.name][2] / med[ident][2],
                 }
     acc = med.get("Accelerometer")
-    issue2 = acc[1] / empty[1] if acc else None
-    issue6 = {k: v["do_step"] for k, v in native.items()}
-    issue6_bare = {k: v["do_step_bare"] for k, v in native.items()}
+    acc_vs_empty = acc[1] / empty[1] if acc else None
+    native_fmpy = {k: v["do_step"] for k, v in native.items()}
+    native_bare = {k: v["do_step_bare"] for k, v in native.items()}
     return {
         "ok": True,
         "rounds": rounds,
@@ -226,23 +227,26 @@ def report(subs: list[Subject], rounds: int, steps: int, floor: list[float]) -> 
                     "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
         "fmus": fmus,
         "ratios": {
-            "accelerometer_vs_empty_set_step_get": issue2,
+            "accelerometer_vs_empty_set_step_get": acc_vs_empty,
             "accelerometer_vs_empty_do_step": acc[0] / empty[0] if acc else None,
             "native_vs_pythonfmu": native,
         },
         "targets": {
-            "issue2_accelerometer_vs_empty_set_step_get_max": ISSUE2_MAX,
-            "issue6_native_vs_pythonfmu_do_step_max": ISSUE6_MAX,
+            "accelerometer_vs_empty_set_step_get_max": ACCEL_VS_EMPTY_MAX,
+            "native_vs_pythonfmu_do_step_max": NATIVE_VS_PYTHONFMU_MAX,
         },
-        # issue 6's target is the Accelerometer's (the product); the two bench FMUs cost
+        # the native target is the Accelerometer's (the product); the two bench FMUs cost
         # 2-4 us in pythonfmu, within a few ctypes calls of the floor, so theirs are shown only
         "met": {
-            "issue2": None if issue2 is None else issue2 <= ISSUE2_MAX,
+            "accelerometer_vs_empty_within_2x": None if acc_vs_empty is None else acc_vs_empty <= ACCEL_VS_EMPTY_MAX,
             # the FMU's own doStep is the bare call; fmpy's Python wrapper costs ~0.7 us
             # per call whatever the FMU does, so it is reported but not the target
-            "issue6": None if "Accelerometer" not in issue6_bare else issue6_bare["Accelerometer"] <= ISSUE6_MAX,
-            "issue6_through_fmpy": None if "Accelerometer" not in issue6 else issue6["Accelerometer"] <= ISSUE6_MAX,
-            "issue6_per_fmu": {k: v <= ISSUE6_MAX for k, v in issue6.items()} or None,
+            "native_do_step_within_tenth": None if "Accelerometer" not in native_bare
+            else native_bare["Accelerometer"] <= NATIVE_VS_PYTHONFMU_MAX,
+            "native_do_step_through_fmpy_within_tenth": None if "Accelerometer" not in native_fmpy
+            else native_fmpy["Accelerometer"] <= NATIVE_VS_PYTHONFMU_MAX,
+            "native_do_step_through_fmpy_within_tenth_per_fmu": {k: v <= NATIVE_VS_PYTHONFMU_MAX
+                                                                 for k, v in native_fmpy.items()} or None,
         },
     }
 
@@ -258,21 +262,21 @@ def render(r: dict) -> str:
           f"{f['do_step_bare_us']:.2f}", f"{f['do_step_bare_vs_empty']:.2f}",
           f"{f['set_step_get_us']:.2f}", f"{f['set_step_get_vs_empty']:.2f}"] for f in r["fmus"]]))
     out.append("doStep: through fmpy's FMU2Slave.doStep; bare: the FMU's fmi2DoStep through ctypes alone; "
-               f"a ctypes call that does nothing (fmi2GetTypesPlatform) costs {r['call_floor_us']:.2f} us")
+               f"a ctypes call that does nothing (fmi2GetTypesPlatform), the call floor, costs {r['call_floor_us']:.2f} us")
     ra = r["ratios"]
     if ra["accelerometer_vs_empty_set_step_get"] is not None:
-        ok = r["met"]["issue2"]
+        ok = r["met"]["accelerometer_vs_empty_within_2x"]
         out.append(f"Accelerometer / Empty, set+step+get: {ra['accelerometer_vs_empty_set_step_get']:.2f} "
-                   f"(target <= {ISSUE2_MAX:g}: {'met' if ok else 'MISSED'})")
+                   f"(target <= {ACCEL_VS_EMPTY_MAX:g}: {'met' if ok else 'MISSED'})")
     for ident, v in ra["native_vs_pythonfmu"].items():
-        ok = v["do_step"] <= ISSUE6_MAX
+        ok = v["do_step"] <= NATIVE_VS_PYTHONFMU_MAX
         if ident != "Accelerometer":
             out.append(f"native / pythonfmu {ident}: doStep {v['do_step']:.3f} (1/{1 / v['do_step']:.1f}), bare "
                        f"{v['do_step_bare']:.3f}, set+step+get {v['set_step_get']:.3f} (no target: near the call floor)")
             continue
-        okb = v["do_step_bare"] <= ISSUE6_MAX
+        okb = v["do_step_bare"] <= NATIVE_VS_PYTHONFMU_MAX
         out.append(f"native / pythonfmu {ident}: bare doStep {v['do_step_bare']:.3f} (1/{1 / v['do_step_bare']:.1f}; "
-                   f"target <= {ISSUE6_MAX:g}: {'met' if okb else 'MISSED'}), through fmpy {v['do_step']:.3f} "
+                   f"target <= {NATIVE_VS_PYTHONFMU_MAX:g}: {'met' if okb else 'MISSED'}), through fmpy {v['do_step']:.3f} "
                    f"(1/{1 / v['do_step']:.1f}, {'under' if ok else 'over'} 1/10: fmpy's wrapper dominates), "
                    f"set+step+get {v['set_step_get']:.3f}")
     if not ra["native_vs_pythonfmu"]:
@@ -294,7 +298,8 @@ def run(args) -> int:
     r = report(subs, args.rounds, args.steps, floor)
     print(json.dumps(r) if args.json else render(r))
     if args.check:
-        missed = r["met"]["issue2"] is False or r["met"]["issue6"] is False
+        missed = (r["met"]["accelerometer_vs_empty_within_2x"] is False
+                  or r["met"]["native_do_step_within_tenth"] is False)
         if missed:
             print("check failed: a target was missed", file=sys.stderr)
             return FAILED
