@@ -73,11 +73,16 @@ def _err(definition: str, e: float, m: float) -> Optional[float]:
 
 
 def digits_match(value: float, printed: float, decimals: int) -> Optional[str]:
-    """'rounded' or 'truncated' when `value` printed with `decimals` gives `printed`."""
+    """How `value` printed with `decimals` gives `printed`: 'rounded', 'truncated', or
+    'rounded or truncated' when both give the same digits (then neither is shown); None if neither."""
     scale = 10.0**decimals
-    if abs(math.floor(value * scale + 0.5) - round(printed * scale)) < 1e-6:
+    rounded = abs(math.floor(value * scale + 0.5) - round(printed * scale)) < 1e-6
+    truncated = abs(math.trunc(value * scale) - round(printed * scale)) < 1e-6
+    if rounded and truncated:
+        return "rounded or truncated"
+    if rounded:
         return "rounded"
-    if abs(math.trunc(value * scale) - round(printed * scale)) < 1e-6:
+    if truncated:
         return "truncated"
     return None
 

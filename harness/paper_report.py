@@ -150,7 +150,8 @@ def render(study: Study) -> str:
           f"{r['g_paper']:g}", f"{r['difference']:+.5f}", r["agrees"]] for r in study.table_rows]))
     add("")
     add("'rounded' / 'truncated': the recomputed value printed with the paper's number of digits gives the "
-        "paper's value by rounding / by truncation.")
+        "paper's value by rounding / by truncation; 'rounded or truncated': both give it, so the digits do not "
+        "say which the paper did.")
     add("")
 
     # -- 3 errors ----------------------------------------------------------------------------

@@ -184,3 +184,23 @@ def test_the_magnitude_legend_covers_no_bar_and_no_label(study):
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+
+
+def test_tables_1_2_say_rounded_or_truncated_when_both_give_the_papers_digits(study):
+    """Each recomputed value against the paper's digits (2 decimals in Table 1, 3 in Table 2):
+    the label says which of rounding and truncation gives them, both when both do."""
+    out, _ = study
+    seen = set()
+    for r in rows(out / "tables_1_2_recomputed.csv"):
+        g, printed = float(r["g_recomputed"]), float(r["g_paper"])
+        scale = 10 ** (2 if r["table"] == "1" else 3)
+        by_round = math.floor(g * scale + 0.5) == round(printed * scale)
+        by_trunc = math.trunc(g * scale) == round(printed * scale)
+        expected = {(True, True): "rounded or truncated", (True, False): "rounded",
+                    (False, True): "truncated", (False, False): "no"}[(by_round, by_trunc)]
+        assert r["agrees"] == expected, r
+        seen.add(expected)
+    # Table 1: X 0.3438 and Z 1.6145 give 0.34 and 1.61 both ways; Y 0.3275 only rounded gives 0.33
+    assert {"rounded or truncated", "rounded", "truncated"} <= seen
+    text = (out / "report.md").read_text(encoding="utf-8")
+    assert "| 1 | 0.3 | X | 328 |" in text and "| rounded or truncated |" in text
