@@ -133,6 +133,27 @@ def available_ports() -> list[str]:
     return sorted(p.device for p in list_ports.comports())
 
 
+def device_preset(device: str) -> Optional[str]:
+    """The Accelerometer preset a log's `device` names, as compare reads it (the name
+    itself or NAME_typical, e.g. ADXL335 -> ADXL335_typical); None for any other text."""
+    from .scenario import names
+
+    known = names("Accelerometer")
+    device = device.strip()
+    for cand in (f"{device}_typical", device):
+        if device and cand in known:
+            return cand
+    return None
+
+
+def known_devices() -> list[str]:
+    """The device names that name a preset: each preset and each NAME of a NAME_typical."""
+    from .scenario import names
+
+    known = names("Accelerometer")
+    return [n[: -len("_typical")] for n in known if n.endswith("_typical")] + known
+
+
 def _metadata_order(keys) -> list[str]:
     std = [k for k in logfile.STANDARD_KEYS if k in keys]
     return std + sorted(k for k in keys if k not in std)
@@ -246,7 +267,7 @@ class Recorder:
         for k, v in self.s.user_metadata.items():
             sketch = self.device_meta.get(k)
             if sketch is not None and sketch != v:
-                self._warn(f"the sketch announced {k}: {sketch}, the command line says {v}; "
+                self.warn(f"the sketch announced {k}: {sketch}, the command line says {v}; "
                            f"the log keeps {v} (and sketch_{k}: {sketch})")
                 meta[f"sketch_{k}"] = sketch
             meta[k] = v
@@ -262,7 +283,8 @@ class Recorder:
         self.writer.comment(text)
         return self.writer.lines_written
 
-    def _warn(self, text: str) -> None:
+    def warn(self, text: str) -> None:
+        """A warning: in the summary and on stderr at once."""
         self.summary.warnings.append(text)
         print(f"warning: {text}", file=sys.stderr)
 
@@ -318,7 +340,7 @@ class Recorder:
                 self.adc_max = logfile.adc_max_from_bits(bits)
             except ValueError:
                 lo, hi = logfile.ADC_BITS
-                self._warn(f"serial line {n}: the sketch announced adc_bits: {value!r}; expected {lo}..{hi}, "
+                self.warn(f"serial line {n}: the sketch announced adc_bits: {value!r}; expected {lo}..{hi}, "
                            f"keeping {self.adc_max} as the largest count")
                 # the log's adc_bits stays one a reader accepts; the announcement is kept beside it
                 meta_key = "sketch_adc_bits"
@@ -328,7 +350,7 @@ class Recorder:
         known = self.written_meta.get(f"sketch_{key}", self.written_meta.get(key))
         if known != value:
             self._comment(f"the device announced {key}: {value} (the log's metadata says {known})")
-            self._warn(f"serial line {n}: the device announced {key}: {value}, the log's metadata says {known}")
+            self.warn(f"serial line {n}: the device announced {key}: {value}, the log's metadata says {known}")
 
     def _row(self, r: Row) -> None:
         now = time.monotonic()

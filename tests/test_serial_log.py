@@ -18,7 +18,7 @@ from typing import Optional
 import pytest
 import serial
 
-from harness import emulate, logfile, serial_log
+from harness import emulate, logfile, orientations, serial_log
 
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = [sys.executable, "-m", "harness"]
@@ -431,3 +431,61 @@ def test_the_sketchs_adc_bits_are_checked_against_the_adc_fmu(tmp_path):
     assert len(s.warnings) == 1 and f"adc_bits: '{hi + 1}'; expected {lo}..{hi}, keeping 1023" in s.warnings[0]
     m = logfile.read(out).metadata  # the log stays readable: its adc_bits is the one in effect
     assert (m["adc_bits"], m["sketch_adc_bits"]) == ("10", str(hi + 1))
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--orientation", "upside", "--samples", "20"],
+     ["--orientation 'upside': unknown; known orientations: " + ", ".join(orientations.NAMES)]),
+    (["--orientation", " "], ["--orientation ' ': unknown"]),
+    (["--duration", "-1"], ["--duration -1.0: expected a positive number of seconds"]),
+    (["--duration", "nan"], ["--duration nan: expected a positive number of seconds"]),
+    (["--samples", "0"], ["--samples 0: expected at least 1 row"]),
+    (["--baud", "0"], ["--baud 0: expected a baud rate"]),
+    (["--supply", "-1"], ["--supply -1.0: supply = -1.0 V: expected"]),
+    (["--supply", "inf"], ["--supply inf: supply = inf V: expected"]),
+    (["--reconnect-timeout", "-1"], ["--reconnect-timeout -1.0: expected seconds >= 0"]),
+    (["--adc-bits", str(logfile.ADC_BITS[1] + 1)],
+     [f"--adc-bits {logfile.ADC_BITS[1] + 1}: expected {logfile.ADC_BITS[0]}..{logfile.ADC_BITS[1]}"]),
+    (["--adc-bits", "0"], ["--adc-bits 0: expected"]),
+    (["--device", " "], ["--device is empty"]),
+])
+def test_bad_options_are_user_errors_before_the_port_is_opened(tmp_path, args, words):
+    """Like the other verbs: exit 3, {"ok": false, "error"} with --json, a message naming
+    the option; checked before anything is opened or written."""
+    out = tmp_path / "log.csv"
+    r, s = run_log(tmp_path / "no-port", out, *args)
+    assert r.returncode == 3, r.stderr
+    assert "Traceback" not in r.stderr and "cannot open the serial port" not in r.stderr
+    assert s["ok"] is False and all(w in s["error"] for w in words), s
+    assert all(w in r.stderr for w in words)
+    assert not out.exists()
+
+
+def test_a_device_that_names_no_preset_is_kept_with_a_warning(tmp_path, emulator):
+    emu = emulator("--speed", "10", "--boot-delay", "0.2", "--device", "ADXL335")
+    out = tmp_path / "log.csv"
+    r, s = run_log(emu.link, out, "--samples", "5", "--device", "my GY-61 board")
+    assert r.returncode == 0, r.stderr
+    (w,) = [w for w in s["warnings"] if "names no Accelerometer preset" in w]
+    assert "'my GY-61 board'" in w and "ADXL335" in w and "warning: --device" in r.stderr
+    assert logfile.read(out).metadata["device"] == "my GY-61 board"  # free text: kept as given
+    r, s = run_log(emu.link, out, "--samples", "5", "--device", "ADXL335")
+    assert r.returncode == 0 and s["warnings"] == [], s["warnings"]
+
+
+def test_the_device_names_are_the_ones_compare_maps_to_a_preset(tmp_path):
+    """serial_log.device_preset reads `device` as compare does (compare.settings_for)."""
+    if not (ROOT / "harness" / "compare.py").exists():
+        pytest.skip("compare is not in this tree")
+    from harness import compare
+
+    names = serial_log.known_devices()
+    assert "ADXL335" in names and "ADXL335_typical" in names
+    for device in names + ["adxl335", "my board", "ADXL"]:
+        p = tmp_path / "d.csv"
+        with logfile.Writer(p, {"device": device}) as w:
+            w.row(0.0, 1, 2, 3)
+        st = compare.settings_for(logfile.read(p))
+        mine = serial_log.device_preset(device)
+        assert (st.preset if st.sources["preset"].startswith("log metadata") else None) == mine, device
+        assert (mine is not None) == (device in names)

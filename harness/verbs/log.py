@@ -3,12 +3,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
+from .. import logfile, orientations
 from ..errors import FAILED, OK, UserError
-from ..serial_log import Recorder, Settings
+from ..serial_log import Recorder, Settings, device_preset, known_devices
 
 NAME = "log"
 HELP = "record an Arduino's ADXL335 stream (firmware/adxl335_logger) from a serial port into a log file"
@@ -22,47 +24,66 @@ The log keeps every good row (flushed at once), marks port losses with '# gap:'
 comments and keeps each malformed line as a '# bad line' comment; the summary
 gives their line numbers in the file.  --supply is the voltage at the ADXL335's
 own supply pin (the regulator's output on 3.3 V modules), see docs/wiring.md.
+--orientation must be one of the named orientations (compare runs the model
+for it); --device is free text (a board's own name is fine), but compare maps
+it to a preset only when it names one (ADXL335 -> ADXL335_typical), so any
+other name gets a warning.
 Without --duration or --samples it records until Ctrl-C.
 Exit status: 0 when at least one valid row was saved, 1 when none, 3 bad input."""
 
 
-def _positive(kind):
-    def conv(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
-        if not v > 0:
-            raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
-        return v
-    return conv
-
-
-def _non_negative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
-    return v
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyACM0, COM3, or an emulator's --link")
-    p.add_argument("--baud", type=_positive(int), default=115200, help="baud rate (the sketch's BAUD; default 115200)")
+    p.add_argument("--baud", type=int, default=115200, help="baud rate (the sketch's BAUD; default 115200)")
     stop = p.add_mutually_exclusive_group()
-    stop.add_argument("--duration", type=_positive(float), metavar="S", help="record for S seconds (wall clock)")
-    stop.add_argument("--samples", type=_positive(int), metavar="N", help="record N valid rows")
+    stop.add_argument("--duration", type=float, metavar="S", help="record for S seconds (wall clock)")
+    stop.add_argument("--samples", type=int, metavar="N", help="record N valid rows")
     p.add_argument("--out", required=True, type=Path, help="the log file to write (overwritten)")
-    p.add_argument("--supply", type=_positive(float), metavar="V",
+    p.add_argument("--supply", type=float, metavar="V",
                    help="volts at the ADXL335 supply pin, as measured (overrides the sketch's SUPPLY_V)")
-    p.add_argument("--orientation", help="the board's orientation, e.g. z-up (see MODEL.md)")
+    p.add_argument("--orientation", metavar="NAME",
+                   help=f"the board's orientation, one of {', '.join(orientations.NAMES)}")
     p.add_argument("--device", help="the device or preset, e.g. ADXL335 (overrides the sketch's DEVICE)")
-    p.add_argument("--reconnect-timeout", type=_non_negative, default=10.0, metavar="S",
+    p.add_argument("--reconnect-timeout", type=float, default=10.0, metavar="S",
                    help="keep reopening a vanished port for S seconds (default 10; 0: stop at once)")
-    p.add_argument("--adc-bits", type=int, default=10, choices=range(1, 33), metavar="N",
-                   help="ADC resolution until the sketch announces its own (default 10)")
+    lo, hi = logfile.ADC_BITS
+    p.add_argument("--adc-bits", type=int, default=10, metavar="N",
+                   help=f"ADC resolution {lo}..{hi} until the sketch announces its own (default 10)")
+
+
+def _check(args) -> list[str]:
+    """The values a user typed, each in range (UserError naming the option); the warnings."""
+    from ..scenario import Scenario
+
+    if not 0 < args.baud <= 10_000_000:
+        raise UserError(f"--baud {args.baud}: expected a baud rate 1..10000000 (the sketch's BAUD, e.g. 115200)")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UserError(f"--duration {args.duration!r}: expected a positive number of seconds")
+    if args.samples is not None and args.samples < 1:
+        raise UserError(f"--samples {args.samples}: expected at least 1 row")
+    if not (math.isfinite(args.reconnect_timeout) and args.reconnect_timeout >= 0):
+        raise UserError(f"--reconnect-timeout {args.reconnect_timeout!r}: expected seconds >= 0")
+    lo, hi = logfile.ADC_BITS
+    if not logfile.valid_adc_bits(args.adc_bits):
+        raise UserError(f"--adc-bits {args.adc_bits}: expected {lo}..{hi} (the ArduinoADC's bits)")
+    if args.supply is not None:
+        try:  # the supplies the model runs at (simulate's own check), so that compare can use the log
+            Scenario(supply=args.supply).check()
+        except UserError as e:
+            raise UserError(f"--supply {args.supply!r}: {e}") from None
+    if args.orientation is not None:
+        name = args.orientation.strip()
+        if name not in orientations.NAMES:
+            raise UserError(f"--orientation {args.orientation!r}: unknown; known orientations: "
+                            f"{', '.join(orientations.NAMES)}")
+    warnings = []
+    if args.device is not None:
+        if not args.device.strip():
+            raise UserError("--device is empty; give a name such as ADXL335")
+        if device_preset(args.device) is None:
+            warnings.append(f"--device {args.device!r} names no Accelerometer preset (known: "
+                            f"{', '.join(known_devices())}); compare will use its default preset unless given --preset")
+    return warnings
 
 
 class _Progress:
@@ -90,11 +111,10 @@ class _Progress:
 
 
 def run(args) -> int:
-    if args.orientation is not None and not args.orientation.strip():
-        raise UserError("--orientation is empty; give a name such as z-up")
+    warnings = _check(args)
     user = {}
     if args.device:
-        user["device"] = args.device
+        user["device"] = args.device.strip()
     if args.supply is not None:
         user["supply"] = f"{args.supply:g}"
     if args.orientation:
@@ -106,7 +126,10 @@ def run(args) -> int:
     target = f"/{args.samples}" if args.samples else ""
     progress = _Progress(target)
     print(f"recording {args.port} at {args.baud} baud into {args.out} (Ctrl-C stops)", file=sys.stderr)
-    summary = Recorder(settings, progress).run()
+    rec = Recorder(settings, progress)
+    for w in warnings:
+        rec.warn(w)
+    summary = rec.run()
     progress.end()
     if args.json:
         print(json.dumps(summary.to_dict()))
