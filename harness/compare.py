@@ -7,10 +7,13 @@ tolerance band and whether the measured mean lies in it, and the supply
 voltage at which the static reading's magnitude equals local gravity.
 
 Bands are pluggable: a provider is a function `(BandContext) -> Band` that
-returns per-axis (lo, hi) mean counts; `corners` (the datasheet min/max
-presets simulated like the model) is built in, and another module adds its
-own with `register_band(name, provider)` or by defining
-`compare_band(ctx) -> Band` in a module named in `_PLUGINS`.
+returns per-axis (lo, hi) expected mean counts; `corners` (per axis the
+extremes over every combination of the datasheet corners of each toleranced
+parameter, exact from the model's static equations) is built in, and another
+module adds its own with `register_band(name, provider)` or by defining
+`compare_band(ctx) -> Band` in a module named in `_PLUGINS` (montecarlo).
+Whatever the band, a measured mean is in it within `band_margin`: 3 standard
+errors of the mean plus half a count.
 """
 from __future__ import annotations
 
