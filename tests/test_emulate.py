@@ -154,6 +154,7 @@ def test_the_exact_bytes_of_the_sketch(tmp_path, emu):
     assert [s["text"] for s in sent[:47]] == text
     assert [s["kind"] for s in sent[:8]] == ["meta"] * 6 + ["header", "row"]
     assert summary["rows"] >= 40 and summary["boots"] == 1
+    assert summary["ok"] is True  # like every verb's --json
 
 
 def test_reset_on_open_and_the_sensor_goes_on(tmp_path, emu):
@@ -269,16 +270,27 @@ def test_garbage_lines_are_bad_by_construction():
 @pytest.mark.parametrize("args, message", [
     (["--garbage", "1.5"], "--garbage = 1.5: expected a probability 0..1"),
     (["--speed", "0"], "--speed 0.0: expected a factor > 0"),
+    (["--speed", "nan"], "--speed nan: expected a factor > 0"),
+    (["--samples", "5", "--rate", "0"], "--rate 0.0: expected samples per second > 0"),
+    (["--rate", "nan"], "--rate nan: expected samples per second > 0"),
+    (["--duration", "2", "--rate", "-100"], "--rate -100.0: expected samples per second > 0"),
+    (["--rate", "2e6"], "rate = 2000000.0 Hz: expected"),
+    (["--duration", "inf"], "--duration inf: expected a positive number of seconds"),
+    (["--duration", "nan"], "--duration nan: expected a positive number of seconds"),
+    (["--samples", "0"], "--samples 0: expected at least 1"),
+    (["--baud", "0"], "--baud 0: expected a baud rate > 0"),
     (["--hangup-at", "-1"], "--hangup-at -1.0: expected a positive simulated time"),
     (["--preset", "ADXL999"], "ADXL999"),
     (["--orientation", "sideways"], "sideways"),
     (["--supply", "9"], "supply = 9.0 V"),
 ])
 def test_bad_options_are_clear_errors(tmp_path, args, message):
-    r = subprocess.run(HARNESS + ["emulate", "--link", str(tmp_path / "t"), *args], cwd=ROOT, env=ENV,
+    r = subprocess.run(HARNESS + ["emulate", "--json", "--link", str(tmp_path / "t"), *args], cwd=ROOT, env=ENV,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 3, r.stderr
-    assert message in r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    out = json.loads(r.stdout)
+    assert out["ok"] is False and message in out["error"]
     assert not (tmp_path / "t").exists()
 
 

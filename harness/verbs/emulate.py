@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -74,19 +75,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     f.add_argument("--fault-seed", type=int, default=0, help="seed of the fault injection (default 0)")
 
 
+def _check(args) -> None:
+    """The numbers a user typed, before anything is computed from them (UserError naming the option)."""
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        raise UserError(f"--rate {args.rate!r}: expected samples per second > 0")
+    if not (args.speed > 0 and args.speed < 1e9):
+        raise UserError(f"--speed {args.speed!r}: expected a factor > 0 (and below 1e9)")
+    if args.samples is not None and args.samples < 1:
+        raise UserError(f"--samples {args.samples}: expected at least 1")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UserError(f"--duration {args.duration!r}: expected a positive number of seconds")
+    if not (0 <= args.boot_delay <= 60):
+        raise UserError(f"--boot-delay {args.boot_delay!r}: expected 0..60 seconds")
+    if args.baud < 1:
+        raise UserError(f"--baud {args.baud}: expected a baud rate > 0 (e.g. {em.DEFAULT_BAUD})")
+
+
 def run(args) -> int:
     from ..scenario import Scenario
 
-    if not (args.speed > 0 and args.speed < 1e9):
-        raise UserError(f"--speed {args.speed!r}: expected a factor > 0")
-    if not (0 <= args.boot_delay <= 60):
-        raise UserError(f"--boot-delay {args.boot_delay!r}: expected 0..60 seconds")
-    if args.samples is not None and args.samples < 1:
-        raise UserError(f"--samples {args.samples}: expected at least 1")
+    _check(args)
     samples = args.samples
     if args.duration is not None:
-        if not args.duration > 0:
-            raise UserError(f"--duration {args.duration!r}: expected a positive number of seconds")
         samples = max(1, int(round(args.duration * args.rate)))
     if not args.link.parent.is_dir():
         raise UserError(f"--link {args.link}: the folder {args.link.parent} does not exist")
@@ -119,8 +129,8 @@ def run(args) -> int:
         summary = emu.run()
     finally:
         stream.close()
-    summary.update({"preset": args.preset, "orientation": args.orientation, "supply": args.supply,
-                    "seed": args.seed, "rate": args.rate})
+    summary = {"ok": True, **summary, "preset": args.preset, "orientation": args.orientation,
+               "supply": args.supply, "seed": args.seed, "rate": args.rate}
     if args.json:
         print(json.dumps(summary))
     else:
