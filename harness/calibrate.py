@@ -460,7 +460,7 @@ def supply_disagreement(per_axis: dict, dof: Optional[dict] = None) -> Optional[
 
 def implied_supply_text(per_axis: dict) -> str:
     """'x 3.3002 +- 0.0001, y ... V': each axis's implied supply with its standard error."""
-    return ", ".join(f"{a} {e.value:.4f} +- {e.se:.4f}" for a, e in per_axis.items()) + " V"
+    return ", ".join(f"{a} {e.value:.4f} +- {e.se:.2g}" for a, e in per_axis.items()) + " V"
 
 
 # -- the parameter set ----------------------------------------------------------------
