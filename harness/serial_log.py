@@ -13,8 +13,10 @@ The sketch (firmware/adxl335_logger) prints `# key: value` lines, the header
 * reports every malformed line with its line number: it is written into the
   log as a `# bad line ...` comment, and `Problem.line` is that comment's line
   in the file (`Problem.source_line` the line's number in the serial stream);
-* survives the port vanishing: reopens it until `reconnect_timeout` and marks
-  the gap with a `# gap: ...` comment;
+* survives the port vanishing: every whole line already read is used first
+  (what a read returned is never dropped; only a line cut by the loss is,
+  reported as a partial line), then it reopens the port until
+  `reconnect_timeout` and marks the gap with a `# gap: ...` comment;
 * keeps `t_s` increasing: `t_s = t_ms / 1000 + offset`, and when the device
   clock goes back (the board reset, e.g. on reconnecting) the offset moves so
   that the time goes on by the host's wall clock (a `# reset: ...` comment);
