@@ -153,7 +153,7 @@ def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=No
     """Each setting from the option, else the logs' metadata, else the default (Kyiv, 3 V, 10 bits, 5 V)."""
     sources: dict[str, str] = {}
     ranges = {"latitude": (-90.0, 90.0, "deg"), "height": (-11000.0, 100000.0, "m"), "supply": (1.0, 6.0, "V"),
-              "adc_bits": (1, 32, "bits"), "vref": (0.1, 10.0, "V")}
+              "adc_bits": (*logfile.ADC_BITS, "bits"), "vref": (0.1, 10.0, "V")}
 
     def pick(name, option, meta, default):
         if option is not None:
@@ -206,7 +206,7 @@ def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=No
         sources["height"] = f"gravity preset {gravity}"
     g_local = normal_gravity(lat, h, gall["gamma_equator"], gall["beta1"], gall["beta2"], gall["free_air_gradient"])
     vs = pick("supply", supply, _agreed(logs, "supply", float, 1.0, 6.0, "a supply in volts"), 3.0)
-    bits = pick("adc_bits", adc_bits, _agreed(logs, "adc_bits", int, 1, 32, "an integer number of bits"), 10)
+    bits = pick("adc_bits", adc_bits, _agreed(logs, "adc_bits", int, *logfile.ADC_BITS, "an integer number of bits"), 10)
     vr = pick("vref", vref, _agreed(logs, "vref", float, 0.1, 10.0, "a reference in volts"), 5.0)
     channels = int(scenario.accelerometer_values(preset)["channels"])
     return Settings(preset, gravity, float(lat), float(h), float(g_local), float(vs), int(bits), float(vr), channels, sources)

@@ -489,7 +489,7 @@ def settings_for(log: logfile.Log, preset=None, gravity="Kyiv", supply=None, adc
     if sources["preset"] == "log metadata":
         sources["preset"] = f"log metadata (device: {device})"
     supply = pick("supply", supply, _number(log, "supply", float, 1.0, 6.0, "a supply in volts"), 3.0)
-    bits = pick("adc_bits", adc_bits, _number(log, "adc_bits", int, 1, 32, "an integer number of bits"), 10)
+    bits = pick("adc_bits", adc_bits, _number(log, "adc_bits", int, *logfile.ADC_BITS, "an integer number of bits"), 10)
     vref = pick("vref", vref, _number(log, "vref", float, 0.1, 10.0, "a reference in volts"), 5.0)
     sources["gravity"] = "option" if gravity != "Kyiv" else "default"
     values = scenario.accelerometer_values(preset)

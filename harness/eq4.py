@@ -21,6 +21,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .logfile import ADC_BITS
+
 PAPER, ATMEGA = "paper", "atmega"
 CONVENTIONS = {
     PAPER: "V = c * Vref / (2^N - 1) (the paper's eq. 4)",
@@ -36,8 +38,9 @@ def _check_convention(convention: str) -> None:
 def lsb_volts(vref: float, bits: int, convention: str = PAPER) -> float:
     """The width of one count in volts: Vref / (2^N - 1) (paper) or Vref / 2^N (ATmega)."""
     _check_convention(convention)
-    if not 1 <= int(bits) <= 32:
-        raise ValueError(f"bits = {bits!r}: expected an integer 1..32")
+    lo, hi = ADC_BITS
+    if not lo <= int(bits) <= hi:
+        raise ValueError(f"bits = {bits!r}: expected an integer {lo}..{hi} (the ArduinoADC's range)")
     if not vref > 0:
         raise ValueError(f"vref = {vref!r} V: expected a positive voltage")
     full = 2 ** int(bits)
