@@ -323,14 +323,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, s
 {
     ENTER(fmi2SetDebugLogging, MASK_fmi2SetDebugLogging);
     CHECK_ARRAY(fmi2SetDebugLogging, categories, nCategories);
-    for (size_t i = 0; i < nCategories; i++) {
-        int known = 0;
-        for (int k = 0; k < MODEL_N_LOG_CATEGORIES; k++)
-            known |= categories[i] && strcmp(categories[i], MODEL_LOG_CATEGORIES[k]) == 0;
-        if (!known)
-            return fail(c, "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)",
-                        categories[i] ? categories[i] : "(null)");
-    }
+    const char *unknown = adxl_unknown_category(categories, nCategories, MODEL_LOG_CATEGORIES, MODEL_N_LOG_CATEGORIES);
+    if (unknown)
+        return fail(c, "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)",
+                    unknown);
     c->logging_on = loggingOn;
     return fmi2OK;
 }

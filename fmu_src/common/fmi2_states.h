@@ -5,6 +5,9 @@
 #ifndef ADXL_FMI2_STATES_H
 #define ADXL_FMI2_STATES_H
 
+#include <stddef.h>
+#include <string.h>
+
 enum {
     ST_INSTANTIATED = 1 << 0,
     ST_INIT = 1 << 1,
@@ -27,6 +30,20 @@ enum {
 #define MASK_fmi2FMUstate ST_ANY_BUT_FATAL
 #define MASK_fmi2DoStep ST_STEP
 #define MASK_fmi2Status (ST_STEP | ST_TERMINATED | ST_ERROR)
+
+/* The first of `names` that is not one of the `n` known log categories, or NULL. */
+static inline const char *adxl_unknown_category(const char *const names[], size_t count, const char *const known[],
+                                                size_t n)
+{
+    for (size_t i = 0; i < count; i++) {
+        size_t k = 0;
+        while (k < n && !(names[i] && strcmp(names[i], known[k]) == 0))
+            k++;
+        if (k == n)
+            return names[i] ? names[i] : "(null)";
+    }
+    return NULL;
+}
 
 static inline const char *adxl_state_name(int s)
 {

@@ -232,17 +232,12 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 {
     GUARD(fmi2SetDebugLogging, MASK_fmi2SetDebugLogging);
     CHECK_ARRAY(fmi2SetDebugLogging, categories, nCategories);
-    for (size_t i = 0; i < nCategories; i++) {
-        int known = 0;
-        for (size_t k = 0; k < N_LOG_CATEGORIES; k++)
-            known |= categories[i] && strcmp(categories[i], LOG_CATEGORIES[k]) == 0;
-        if (!known) {
-            host_log(g, fmi2Error, "logStatusError",
-                     "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)",
-                     categories[i] ? categories[i] : "(null)");
-            g->state = ST_ERROR;
-            return fmi2Error;
-        }
+    const char *unknown = adxl_unknown_category(categories, nCategories, LOG_CATEGORIES, N_LOG_CATEGORIES);
+    if (unknown) {
+        host_log(g, fmi2Error, "logStatusError",
+                 "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)", unknown);
+        g->state = ST_ERROR;
+        return fmi2Error;
     }
     g->logging_on = loggingOn;
     return fmi2OK;
