@@ -25,8 +25,11 @@ VENV = ROOT / ".venv"
 BUILD = ROOT / "build"
 REQUIREMENTS = ROOT / "requirements.txt"
 
+sys.path.insert(0, str(ROOT))
+from fmu_src.models import MODELS  # noqa: E402  (the one registry of the models)
+
 # model identifier -> package under fmu_src/
-PYTHON_FMUS = {"Accelerometer": "accelerometer", "GravitySource": "gravity", "ArduinoADC": "adc"}
+PYTHON_FMUS = {m.identifier: m.package for m in MODELS}
 
 
 def log(msg: str) -> None:

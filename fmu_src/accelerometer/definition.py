@@ -4,9 +4,8 @@ Defaults are the ADXL335 typical values at Vs = 3 V, 25 degC, C = 0.1 uF
 (datasheet Rev. B, Table 1; bandwidth f = 1/(2 pi 32 kOhm C)).  The preset
 files in ssp/parameters/ repeat them for the SSP; a test checks they agree.
 """
-from ..common.variables import ModelDef, Var
+from ..common.variables import AXES, ModelDef, Var
 
-AXES = ("x", "y", "z")
 PAIRS = tuple((i, j) for i in AXES for j in AXES if i != j)
 
 _NOISE = {"x": 150e-6, "y": 150e-6, "z": 300e-6}

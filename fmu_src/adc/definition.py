@@ -4,9 +4,8 @@ Defaults: the Arduino UNO's ATmega328P converter as the paper used it:
 10 bits, reference AVCC = 5 V, no noise (an ideal converter).  The
 ArduinoUNO preset in ssp/parameters/ adds an assumed noise.
 """
-from ..common.variables import ModelDef, Var
+from ..common.variables import AXES, ModelDef, Var
 
-AXES = ("x", "y", "z")
 
 
 def _variables() -> tuple[Var, ...]:

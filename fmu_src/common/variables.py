@@ -15,6 +15,7 @@ from typing import Optional, Union
 Number = Union[float, int, bool]
 
 G_N = 9.80665  # standard gravity, m/s^2: the "g" of every datasheet
+AXES = ("x", "y", "z")  # the sensor axes, in the order of every per-axis list
 
 # FMI 2.0 unit definitions: name -> (BaseUnit exponents, factor, offset).
 # A unit whose dimension has fractional exponents (g/sqrt(Hz)) cannot be written

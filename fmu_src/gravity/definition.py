@@ -7,9 +7,8 @@ free-air gradient 3.086e-6 1/s^2 (0.3086 mGal/m), Kyiv's latitude 50.45 deg N
 (50 deg 27 min) at sea level, and the board level with z up.  The presets
 in ssp/parameters/ (Kyiv, Kyiv_paper) set location and constants for the SSP.
 """
-from ..common.variables import ModelDef, Var
+from ..common.variables import AXES, ModelDef, Var
 
-AXES = ("x", "y", "z")
 
 
 def _variables() -> tuple[Var, ...]:
