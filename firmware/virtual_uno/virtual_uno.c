@@ -1,0 +1,829 @@
+/* virtual_uno.c: an Arduino UNO on libsimavr, its analog inputs fed by native FMUs.
+ *
+ *     virtual_uno CONFIG          (the file `python -m harness` writes; format below)
+ *
+ * Runs an ELF built for the UNO (build/firmware/adxl335_logger.elf) on simavr's
+ * ATmega328P at 16 MHz.  UART0 goes to a pseudo-terminal whose slave is reachable
+ * through a symlink (`link`); A0..A2 see the voltages of FMU outputs (the
+ * Accelerometer's vx_out, vy_out, vz_out), co-simulated in the MCU's own time:
+ * the FMUs (loaded with dlopen through the FMI 2.0 C API) are stepped on a grid of
+ * `sensor_step` seconds of the MCU's cycle counter, and each conversion gets the
+ * voltage of the last grid point at or before its sample-and-hold instant (1.5 ADC
+ * clocks after the conversion starts, 13.5 for the first one after the ADC is
+ * enabled: ATmega328P datasheet, "ADC Conversion Timing").
+ *
+ * The transfer.  simavr (avr_adc.c) takes the pin voltage in whole millivolts and
+ * converts with (mV * 1023) / Vref_mV, where the datasheet has floor(Vin 1024 / Vref).
+ * With `adc datasheet` (the default) the board computes the datasheet's count from the
+ * exact voltage and hands simavr the millivolt value ceil(n Vref_mV / 1023), the one
+ * whose simavr count is n (exact for Vref >= 1.023 V); `adc simavr` passes the voltage
+ * rounded to millivolts and leaves simavr's transfer as it is.
+ *
+ * Like an UNO on USB it resets when a host opens the port (DTR), and SIGUSR1 resets
+ * it too (the reset button); while no host has the port open it waits.  Bytes the
+ * sketch sends go into the pty as simavr emits them; when the host does not read,
+ * the MCU is held until it does (nothing is dropped).  SIGTERM/SIGINT end the run
+ * (the host is given up to 2 s to read what was sent).  The summary is one JSON line
+ * on stdout; messages go to stderr.  Exit status: 0 ok, 1 the firmware failed (it
+ * crashed, or printed nothing within `silence` simulated seconds of a reset), 3 bad
+ * input (a missing ELF or FMU, a bad config line).
+ *
+ * Config lines (# starts a comment; every value in SI units):
+ *   elf PATH                 the firmware (required)
+ *   link PATH                the symlink to the pty's slave (required)
+ *   mcu NAME / freq HZ       atmega328p / 16000000 (an UNO)
+ *   avcc V / aref V          the AVcc pin (the sketch's VREF_V when AVcc is its reference)
+ *                            and the AREF pin (0: not connected)
+ *   duration S               stop after S simulated seconds (0: until a signal)
+ *   speed X                  X times real time (0: as fast as it goes)
+ *   sensor_step S            the FMUs' communication step (default 1e-4)
+ *   silence S                the firmware must print within S simulated s of a reset (default 2)
+ *   adc datasheet|simavr     the transfer (above)
+ *   trace PATH               one line per conversion (and per boot) for the tests
+ *   sent PATH                every byte written into the pty, as written
+ *   reset_on_open 0|1        reset when a host opens the port (default 1)
+ *   fmu NAME SO GUID URI     an FMU's binary, GUID and resource URI, stepped in file order
+ *   real|int|bool NAME VR V  a start value
+ *   connect NAME VR NAME VR  an output into an input, passed after every step
+ *   pin CH NAME VR           analog input CH (0..7) reads NAME's Real VR (volts)
+ *   at T NAME VR V           at simulated time T set NAME's Real VR (tunable) to V
+ *   sweep V0 DV VMAX         instead of the FMUs: conversion k reads V0 + k DV (wrapping after VMAX)
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <poll.h>
+#include <pty.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "avr_adc.h"
+#include "avr_uart.h"
+#include "sim_avr.h"
+#include "sim_elf.h"
+#include "sim_io.h"
+
+#include "fmi2Functions.h"
+
+#define EXIT_FAILED 1
+#define EXIT_BAD_INPUT 3
+#define MAX_FMUS 8
+#define MAX_VALUES 512
+#define MAX_CONNECT 32
+#define MAX_EVENTS 1024
+#define ADMUX 0x7C
+#define ADCSRA 0x7A
+#define SLICE 4000 /* instructions between looks at the pty and the clock */
+
+/* ---- errors ----------------------------------------------------------------- */
+static void die(int code, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("virtual_uno: error: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+    fflush(stderr);
+    exit(code);
+}
+
+/* dst <- src, refusing what does not fit (a silently cut path would open another file) */
+static void copy(char *dst, size_t size, const char *src, const char *what)
+{
+    size_t n = strlen(src);
+    if (n >= size)
+        die(EXIT_BAD_INPUT, "%s '%.60s...' is longer than %zu characters", what, src, size - 1);
+    memcpy(dst, src, n + 1);
+}
+
+static double monotonic(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* ---- the FMUs ------------------------------------------------------------------ */
+typedef struct {
+    char name[64];
+    void *lib;
+    fmi2Component c;
+    fmi2InstantiateTYPE *instantiate;
+    fmi2SetupExperimentTYPE *setup;
+    fmi2EnterInitializationModeTYPE *enter_init;
+    fmi2ExitInitializationModeTYPE *exit_init;
+    fmi2SetRealTYPE *set_real;
+    fmi2SetIntegerTYPE *set_int;
+    fmi2SetBooleanTYPE *set_bool;
+    fmi2GetRealTYPE *get_real;
+    fmi2DoStepTYPE *do_step;
+    fmi2TerminateTYPE *terminate;
+    fmi2FreeInstanceTYPE *free_instance;
+} Fmu;
+
+typedef struct {
+    int fmu;
+    char type; /* r, i, b */
+    fmi2ValueReference vr;
+    double value;
+} Start;
+
+typedef struct {
+    int from, to;
+    fmi2ValueReference from_vr, to_vr;
+} Connect;
+
+typedef struct {
+    double t;
+    int fmu;
+    fmi2ValueReference vr;
+    double value;
+} Event;
+
+typedef struct {
+    /* settings */
+    char elf[4096], link[4096], mcu[64], trace[4096], sent[4096];
+    uint32_t freq;
+    double avcc, aref, duration, speed, sensor_step, silence;
+    int adc_simavr, reset_on_open;
+    int sweep;
+    double sweep_v0, sweep_dv, sweep_vmax;
+    /* the analog side */
+    Fmu fmus[MAX_FMUS];
+    int n_fmus;
+    Start starts[MAX_VALUES];
+    int n_starts;
+    Connect conns[MAX_CONNECT];
+    int n_conns;
+    Event events[MAX_EVENTS];
+    int n_events, next_event;
+    int pin_fmu[8];
+    fmi2ValueReference pin_vr[8];
+    long steps; /* sensor grid points passed: the FMUs are at steps * sensor_step */
+    /* the board */
+    avr_t *avr;
+    avr_adc_t *adc;
+    uint64_t cycle_base; /* cycles before the last reset (the analog world goes on through resets) */
+    long conversions;
+    int boots;
+    FILE *trace_f, *sent_f;
+    /* the pty */
+    int master;
+    char slave[256];
+    int host;
+    unsigned char *out;
+    size_t out_len, out_cap;
+    uint64_t bytes_sent, bytes_emitted;
+    uint64_t last_byte_cycle; /* total cycle of the last byte since the boot */
+    uint64_t boot_cycle;
+    int printed_since_boot;
+} Board;
+
+static Board B;
+static volatile sig_atomic_t stop_signal = 0, reset_request = 0;
+
+static void on_stop(int sig) { stop_signal = sig; }
+static void on_reset(int sig) { (void)sig; reset_request = 1; }
+
+static void fmi_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                       fmi2String message, ...)
+{
+    (void)env;
+    va_list ap;
+    va_start(ap, message);
+    fprintf(stderr, "virtual_uno: %s [%s, status %d]: ", instance ? instance : "?", category ? category : "", (int)status);
+    vfprintf(stderr, message, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+static const fmi2CallbackFunctions CALLBACKS = {fmi_logger, calloc, free, NULL, NULL};
+
+static void *sym(Fmu *f, const char *so, const char *name)
+{
+    void *p = dlsym(f->lib, name);
+    if (!p)
+        die(EXIT_BAD_INPUT, "%s (%s) does not export %s", f->name, so, name);
+    return p;
+}
+
+static void check(Fmu *f, fmi2Status s, const char *call, double t)
+{
+    if (s > fmi2Warning)
+        die(EXIT_FAILED, "%s: %s returned status %d at t = %.9g s (see its messages above)", f->name, call, (int)s, t);
+}
+
+static int fmu_index(const char *name, int lineno)
+{
+    for (int i = 0; i < B.n_fmus; i++)
+        if (!strcmp(B.fmus[i].name, name))
+            return i;
+    die(EXIT_BAD_INPUT, "config line %d: no fmu named '%s' (declare it with an 'fmu' line first)", lineno, name);
+    return -1;
+}
+
+static void load_fmu(const char *name, const char *so, const char *guid, const char *uri)
+{
+    if (B.n_fmus == MAX_FMUS)
+        die(EXIT_BAD_INPUT, "more than %d FMUs", MAX_FMUS);
+    Fmu *f = &B.fmus[B.n_fmus];
+    copy(f->name, sizeof f->name, name, "an fmu name");
+    f->lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
+    if (!f->lib)
+        die(EXIT_BAD_INPUT, "cannot load the FMU %s's binary %s: %s", name, so, dlerror());
+    f->instantiate = sym(f, so, "fmi2Instantiate");
+    f->setup = sym(f, so, "fmi2SetupExperiment");
+    f->enter_init = sym(f, so, "fmi2EnterInitializationMode");
+    f->exit_init = sym(f, so, "fmi2ExitInitializationMode");
+    f->set_real = sym(f, so, "fmi2SetReal");
+    f->set_int = sym(f, so, "fmi2SetInteger");
+    f->set_bool = sym(f, so, "fmi2SetBoolean");
+    f->get_real = sym(f, so, "fmi2GetReal");
+    f->do_step = sym(f, so, "fmi2DoStep");
+    f->terminate = sym(f, so, "fmi2Terminate");
+    f->free_instance = sym(f, so, "fmi2FreeInstance");
+    f->c = f->instantiate(name, fmi2CoSimulation, guid, uri, &CALLBACKS, fmi2False, fmi2False);
+    if (!f->c)
+        die(EXIT_BAD_INPUT, "%s: fmi2Instantiate failed (GUID %s, binary %s)", name, guid, so);
+    B.n_fmus++;
+}
+
+static double get_real(int fmu, fmi2ValueReference vr, double t)
+{
+    double v;
+    check(&B.fmus[fmu], B.fmus[fmu].get_real(B.fmus[fmu].c, &vr, 1, &v), "fmi2GetReal", t);
+    return v;
+}
+
+static void set_real(int fmu, fmi2ValueReference vr, double v, double t)
+{
+    check(&B.fmus[fmu], B.fmus[fmu].set_real(B.fmus[fmu].c, &vr, 1, &v), "fmi2SetReal", t);
+}
+
+static void pass_connections_into(int to, double t)
+{
+    for (int i = 0; i < B.n_conns; i++)
+        if (B.conns[i].to == to)
+            set_real(to, B.conns[i].to_vr, get_real(B.conns[i].from, B.conns[i].from_vr, t), t);
+}
+
+/* Each FMU initialised on its upstream neighbours' initial outputs (the chain starts settled). */
+static void init_fmus(void)
+{
+    for (int k = 0; k < B.n_fmus; k++) {
+        Fmu *f = &B.fmus[k];
+        for (int i = 0; i < B.n_starts; i++) {
+            Start *s = &B.starts[i];
+            if (s->fmu != k)
+                continue;
+            fmi2Status st;
+            if (s->type == 'r') {
+                st = f->set_real(f->c, &s->vr, 1, &s->value);
+            } else if (s->type == 'i') {
+                fmi2Integer v = (fmi2Integer)s->value;
+                st = f->set_int(f->c, &s->vr, 1, &v);
+            } else {
+                fmi2Boolean v = s->value != 0.0;
+                st = f->set_bool(f->c, &s->vr, 1, &v);
+            }
+            if (st > fmi2Warning)
+                die(EXIT_BAD_INPUT, "%s: the start value %.17g of value reference %u was refused (see above)", f->name,
+                    s->value, (unsigned)s->vr);
+        }
+        pass_connections_into(k, 0.0);
+        check(f, f->setup(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment", 0.0);
+        check(f, f->enter_init(f->c), "fmi2EnterInitializationMode", 0.0);
+        check(f, f->exit_init(f->c), "fmi2ExitInitializationMode", 0.0);
+    }
+}
+
+static void apply_events(double t)
+{
+    int changed = 0;
+    while (B.next_event < B.n_events && B.events[B.next_event].t <= t + 1e-12) {
+        Event *e = &B.events[B.next_event++];
+        set_real(e->fmu, e->vr, e->value, t);
+        changed = 1;
+    }
+    if (changed) /* a parameter that acts on an output directly: its new value goes down the chain now */
+        for (int k = 0; k < B.n_fmus; k++)
+            pass_connections_into(k, t);
+}
+
+/* The FMUs to the last grid point at or before t. */
+static void advance_sensor(double t)
+{
+    const double h = B.sensor_step;
+    while ((B.steps + 1) * h <= t * (1 + 1e-15)) {
+        double now = B.steps * h;
+        apply_events(now);
+        for (int k = 0; k < B.n_fmus; k++)
+            check(&B.fmus[k], B.fmus[k].do_step(B.fmus[k].c, now, h, fmi2True), "fmi2DoStep", now);
+        B.steps++;
+        for (int k = 0; k < B.n_fmus; k++)
+            pass_connections_into(k, B.steps * h);
+    }
+    apply_events(B.steps * h);
+}
+
+static void free_fmus(void)
+{
+    for (int k = B.n_fmus - 1; k >= 0; k--) {
+        B.fmus[k].terminate(B.fmus[k].c);
+        B.fmus[k].free_instance(B.fmus[k].c);
+    }
+    B.n_fmus = 0;
+}
+
+/* ---- the MCU's time ---------------------------------------------------------------- */
+static uint64_t total_cycles(void) { return B.cycle_base + B.avr->cycle; }
+static double sim_time(void) { return (double)total_cycles() / B.freq; }
+
+/* ---- the ADC -------------------------------------------------------------------------- */
+static uint32_t millivolts(double v) { return (uint32_t)lround(v * 1000.0); }
+
+static void on_adc_trigger(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)param;
+    union {
+        avr_adc_mux_t mux;
+        uint32_t v;
+    } e = {.v = value};
+    if (e.mux.kind != ADC_MUX_SINGLE)
+        return;
+    int ch = e.mux.src;
+    uint8_t adcsra = B.avr->data[ADCSRA], admux = B.avr->data[ADMUX];
+    int adps = adcsra & 7;
+    uint64_t adc_clock = 1u << (adps ? adps : 1); /* CPU cycles per ADC clock (ADPS 0 divides by 2) */
+    int first = B.adc->first;
+    uint64_t start = total_cycles();
+    double t_sh = (start + (first ? 13.5 : 1.5) * adc_clock) / (double)B.freq;
+    /* the reference in force: REFS1:0 = 00 AREF, 01 AVcc, 11 the internal 1.1 V */
+    int refs = admux >> 6;
+    uint32_t vref_mv = refs == 1 ? B.avr->avcc : refs == 0 ? B.avr->aref : refs == 3 ? 1100 : 0;
+    double v = 0.0;
+    if (B.sweep) {
+        double span = B.sweep_vmax - B.sweep_v0;
+        long n = span > 0 && B.sweep_dv > 0 ? (long)floor(span / B.sweep_dv) + 1 : 1;
+        v = B.sweep_v0 + (B.conversions % n) * B.sweep_dv;
+    } else if (ch < 8 && B.pin_fmu[ch] >= 0) {
+        advance_sensor(t_sh);
+        v = get_real(B.pin_fmu[ch], B.pin_vr[ch], t_sh);
+    }
+    long count = -1;
+    uint32_t fed;
+    if (vref_mv == 0) { /* no reference voltage: simavr warns and uses 3.3 V; say so */
+        fprintf(stderr, "virtual_uno: warning: conversion %ld on A%d with REFS=%d and no voltage on that reference "
+                        "(set avcc/aref)\n", B.conversions, ch, refs);
+        fed = millivolts(v);
+    } else if (B.adc_simavr) {
+        fed = v > 0 ? millivolts(v) : 0;
+        count = (long)fed * 1023 / vref_mv;
+        if (count > 1023)
+            count = 1023;
+    } else {
+        /* the datasheet's count of the exact voltage, then the millivolts simavr turns into it */
+        double vref = vref_mv / 1000.0;
+        double c = floor(v * 1024.0 / vref);
+        count = c < 0 ? 0 : c > 1023 ? 1023 : (long)c;
+        fed = (uint32_t)((count * (uint64_t)vref_mv + 1022) / 1023);
+    }
+    avr_raise_irq(avr_io_getirq(B.avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + ch), fed);
+    if (B.trace_f)
+        fprintf(B.trace_f, "conv %ld %llu %.9f %d %.17g %u %ld %u %d\n", B.conversions, (unsigned long long)start, t_sh,
+                ch, v, vref_mv, count, fed, first);
+    B.conversions++;
+}
+
+/* ---- UART0 -> the pty ------------------------------------------------------------------- */
+static void on_uart_byte(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)param;
+    B.bytes_emitted++;
+    B.printed_since_boot = 1;
+    B.last_byte_cycle = total_cycles();
+    if (!B.host)
+        return; /* nobody has the port open: the bytes go nowhere, as on a board without a host */
+    if (B.out_len == B.out_cap) {
+        B.out_cap = B.out_cap ? 2 * B.out_cap : 65536;
+        B.out = realloc(B.out, B.out_cap);
+        if (!B.out)
+            die(EXIT_FAILED, "out of memory for the UART buffer");
+    }
+    B.out[B.out_len++] = (unsigned char)value;
+}
+
+static void make_link(void)
+{
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.%d.tmp", B.link, (int)getpid());
+    unlink(tmp);
+    if (symlink(B.slave, tmp) != 0 || rename(tmp, B.link) != 0)
+        die(EXIT_BAD_INPUT, "cannot create the link %s -> %s: %s", B.link, B.slave, strerror(errno));
+}
+
+static void remove_link(void)
+{
+    char target[300];
+    ssize_t n = readlink(B.link, target, sizeof target - 1);
+    if (n > 0) {
+        target[n] = 0;
+        if (!strcmp(target, B.slave))
+            unlink(B.link);
+    }
+}
+
+static void open_pty(void)
+{
+    int slave;
+    if (openpty(&B.master, &slave, B.slave, NULL, NULL) != 0)
+        die(EXIT_FAILED, "cannot create a pseudo-terminal: %s", strerror(errno));
+    struct termios tio;
+    tcgetattr(slave, &tio);
+    cfmakeraw(&tio); /* bytes pass as the sketch sent them: no CR/LF translation, no echo */
+    cfsetispeed(&tio, B115200);
+    cfsetospeed(&tio, B115200);
+    tcsetattr(slave, TCSANOW, &tio);
+    close(slave); /* POLLHUP on the master now says whether a host has the port open */
+    fcntl(B.master, F_SETFL, fcntl(B.master, F_GETFL) | O_NONBLOCK);
+    make_link();
+}
+
+static int host_present(void)
+{
+    struct pollfd p = {B.master, POLLIN, 0};
+    poll(&p, 1, 0);
+    if ((p.revents & POLLIN) && !(p.revents & POLLHUP)) { /* the host wrote: the sketch ignores input */
+        char junk[256];
+        while (read(B.master, junk, sizeof junk) > 0) {
+        }
+    }
+    return !(p.revents & POLLHUP);
+}
+
+/* Bytes in the pty the host has not read yet (-1: unknown). */
+static int unread_bytes(void)
+{
+    int fd = open(B.slave, O_RDWR | O_NOCTTY | O_NONBLOCK);
+    if (fd < 0)
+        return -1;
+    int n = -1;
+    if (ioctl(fd, TIOCINQ, &n) != 0)
+        n = -1;
+    close(fd);
+    return n;
+}
+
+/* Write what the sketch sent; 1 when all of it went into the pty. */
+static int flush_out(void)
+{
+    size_t done = 0;
+    while (done < B.out_len) {
+        ssize_t n = write(B.master, B.out + done, B.out_len - done);
+        if (n <= 0)
+            break; /* the pty is full (the host is not reading) or the host left */
+        if (B.sent_f)
+            fwrite(B.out + done, 1, (size_t)n, B.sent_f);
+        done += (size_t)n;
+        B.bytes_sent += (uint64_t)n;
+    }
+    memmove(B.out, B.out + done, B.out_len - done);
+    B.out_len -= done;
+    if (B.sent_f)
+        fflush(B.sent_f);
+    return B.out_len == 0;
+}
+
+/* ---- the board ------------------------------------------------------------------------------ */
+static void reset_board(const char *why)
+{
+    B.cycle_base += B.avr->cycle;
+    avr_reset(B.avr);
+    B.cycle_base -= B.avr->cycle; /* avr_reset may or may not clear the counter: the total goes on */
+    B.avr->vcc = B.avr->avcc = millivolts(B.avcc);
+    B.avr->aref = millivolts(B.aref);
+    B.boots++;
+    B.boot_cycle = total_cycles();
+    B.printed_since_boot = 0;
+    B.out_len = 0; /* what the UART had not sent is gone with the reset */
+    if (B.trace_f)
+        fprintf(B.trace_f, "boot %d %llu %s\n", B.boots, (unsigned long long)B.boot_cycle, why);
+}
+
+static avr_adc_t *find_adc(avr_t *avr)
+{
+    for (avr_io_t *io = avr->io_port; io; io = io->next)
+        if (io->kind && !strcmp(io->kind, "adc"))
+            return (avr_adc_t *)io; /* avr_io_t is the first member of avr_adc_t */
+    return NULL;
+}
+
+/* ---- the config ---------------------------------------------------------------------------------- */
+static void read_config(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        die(EXIT_BAD_INPUT, "cannot read the config %s: %s", path, strerror(errno));
+    char line[8192];
+    int lineno = 0;
+    while (fgets(line, sizeof line, f)) {
+        lineno++;
+        char *hash = strchr(line, '#');
+        if (hash)
+            *hash = 0;
+        char a[6][4096];
+        int n = sscanf(line, "%4095s %4095s %4095s %4095s %4095s %4095s", a[0], a[1], a[2], a[3], a[4], a[5]);
+        if (n <= 0)
+            continue;
+        const char *k = a[0];
+#define NEED(c)                                                                                        \
+    if (n != (c) + 1)                                                                                  \
+    die(EXIT_BAD_INPUT, "config %s, line %d: '%s' takes %d value(s), found %d", path, lineno, k, (c), n - 1)
+        if (!strcmp(k, "elf")) {
+            NEED(1);
+            copy(B.elf, sizeof B.elf, a[1], "elf");
+        } else if (!strcmp(k, "link")) {
+            NEED(1);
+            copy(B.link, sizeof B.link, a[1], "link");
+        } else if (!strcmp(k, "trace")) {
+            NEED(1);
+            copy(B.trace, sizeof B.trace, a[1], "trace");
+        } else if (!strcmp(k, "sent")) {
+            NEED(1);
+            copy(B.sent, sizeof B.sent, a[1], "sent");
+        } else if (!strcmp(k, "mcu")) {
+            NEED(1);
+            copy(B.mcu, sizeof B.mcu, a[1], "mcu");
+        } else if (!strcmp(k, "freq") || !strcmp(k, "avcc") || !strcmp(k, "aref") || !strcmp(k, "duration") ||
+                   !strcmp(k, "speed") || !strcmp(k, "sensor_step") || !strcmp(k, "silence") ||
+                   !strcmp(k, "reset_on_open")) {
+            NEED(1);
+            char *end;
+            double v = strtod(a[1], &end);
+            if (*end || !isfinite(v) || v < 0)
+                die(EXIT_BAD_INPUT, "config %s, line %d: %s = '%s': expected a number >= 0", path, lineno, k, a[1]);
+            if (!strcmp(k, "freq"))
+                B.freq = (uint32_t)v;
+            else if (!strcmp(k, "avcc"))
+                B.avcc = v;
+            else if (!strcmp(k, "aref"))
+                B.aref = v;
+            else if (!strcmp(k, "duration"))
+                B.duration = v;
+            else if (!strcmp(k, "speed"))
+                B.speed = v;
+            else if (!strcmp(k, "sensor_step"))
+                B.sensor_step = v;
+            else if (!strcmp(k, "silence"))
+                B.silence = v;
+            else
+                B.reset_on_open = v != 0;
+        } else if (!strcmp(k, "adc")) {
+            NEED(1);
+            if (!strcmp(a[1], "simavr"))
+                B.adc_simavr = 1;
+            else if (!strcmp(a[1], "datasheet"))
+                B.adc_simavr = 0;
+            else
+                die(EXIT_BAD_INPUT, "config %s, line %d: adc '%s': expected datasheet or simavr", path, lineno, a[1]);
+        } else if (!strcmp(k, "fmu")) {
+            NEED(4);
+            load_fmu(a[1], a[2], a[3], a[4]);
+        } else if (!strcmp(k, "real") || !strcmp(k, "int") || !strcmp(k, "bool")) {
+            NEED(3);
+            if (B.n_starts == MAX_VALUES)
+                die(EXIT_BAD_INPUT, "config %s, line %d: more than %d start values", path, lineno, MAX_VALUES);
+            Start *s = &B.starts[B.n_starts++];
+            s->fmu = fmu_index(a[1], lineno);
+            s->type = k[0];
+            s->vr = (fmi2ValueReference)strtoul(a[2], NULL, 10);
+            s->value = strtod(a[3], NULL);
+        } else if (!strcmp(k, "connect")) {
+            NEED(4);
+            if (B.n_conns == MAX_CONNECT)
+                die(EXIT_BAD_INPUT, "config %s, line %d: more than %d connections", path, lineno, MAX_CONNECT);
+            Connect *c = &B.conns[B.n_conns++];
+            c->from = fmu_index(a[1], lineno);
+            c->from_vr = (fmi2ValueReference)strtoul(a[2], NULL, 10);
+            c->to = fmu_index(a[3], lineno);
+            c->to_vr = (fmi2ValueReference)strtoul(a[4], NULL, 10);
+        } else if (!strcmp(k, "pin")) {
+            NEED(3);
+            int ch = atoi(a[1]);
+            if (ch < 0 || ch > 7)
+                die(EXIT_BAD_INPUT, "config %s, line %d: pin %s: expected an analog input 0..7", path, lineno, a[1]);
+            B.pin_fmu[ch] = fmu_index(a[2], lineno);
+            B.pin_vr[ch] = (fmi2ValueReference)strtoul(a[3], NULL, 10);
+        } else if (!strcmp(k, "at")) {
+            NEED(4);
+            if (B.n_events == MAX_EVENTS)
+                die(EXIT_BAD_INPUT, "config %s, line %d: more than %d scheduled changes", path, lineno, MAX_EVENTS);
+            Event *e = &B.events[B.n_events];
+            e->t = strtod(a[1], NULL);
+            if (B.n_events && e->t < B.events[B.n_events - 1].t)
+                die(EXIT_BAD_INPUT, "config %s, line %d: 'at %s' before the previous change: list them in time order",
+                    path, lineno, a[1]);
+            e->fmu = fmu_index(a[2], lineno);
+            e->vr = (fmi2ValueReference)strtoul(a[3], NULL, 10);
+            e->value = strtod(a[4], NULL);
+            B.n_events++;
+        } else if (!strcmp(k, "sweep")) {
+            NEED(3);
+            B.sweep = 1;
+            B.sweep_v0 = strtod(a[1], NULL);
+            B.sweep_dv = strtod(a[2], NULL);
+            B.sweep_vmax = strtod(a[3], NULL);
+        } else {
+            die(EXIT_BAD_INPUT, "config %s, line %d: unknown key '%s'", path, lineno, k);
+        }
+    }
+    fclose(f);
+    if (!B.elf[0])
+        die(EXIT_BAD_INPUT, "config %s: no 'elf' line (the firmware to run)", path);
+    if (!B.link[0])
+        die(EXIT_BAD_INPUT, "config %s: no 'link' line (where the serial port appears)", path);
+    if (!(B.sensor_step > 0 && B.sensor_step <= 0.1))
+        die(EXIT_BAD_INPUT, "config %s: sensor_step = %g s: expected 0 < step <= 0.1", path, B.sensor_step);
+    if (!(B.avcc >= 1.8 && B.avcc <= 5.5))
+        die(EXIT_BAD_INPUT, "config %s: avcc = %g V: expected 1.8..5.5 V (the ATmega328P's AVcc)", path, B.avcc);
+    if (B.aref != 0 && !(B.aref >= 1.0 && B.aref <= B.avcc))
+        die(EXIT_BAD_INPUT, "config %s: aref = %g V: expected 1.0 V..AVcc (%g V), or 0 for not connected", path, B.aref,
+            B.avcc);
+}
+
+/* ---- main ------------------------------------------------------------------------------------------ */
+int main(int argc, char **argv)
+{
+    if (argc != 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+        fprintf(stderr, "usage: virtual_uno CONFIG\n(see the top of firmware/virtual_uno/virtual_uno.c; "
+                        "`python -m harness emulate --firmware` writes the config)\n");
+        return argc == 2 ? 0 : 2;
+    }
+    memset(&B, 0, sizeof B);
+    snprintf(B.mcu, sizeof B.mcu, "atmega328p");
+    B.freq = 16000000;
+    B.avcc = 5.0;
+    B.sensor_step = 1e-4;
+    B.silence = 2.0;
+    B.reset_on_open = 1;
+    for (int i = 0; i < 8; i++)
+        B.pin_fmu[i] = -1;
+    read_config(argv[1]);
+
+    if (access(B.elf, R_OK) != 0)
+        die(EXIT_BAD_INPUT, "the firmware %s: %s (build it with `python3 build.py build`)", B.elf, strerror(errno));
+    elf_firmware_t fw;
+    memset(&fw, 0, sizeof fw);
+    if (elf_read_firmware(B.elf, &fw) != 0 || fw.flashsize == 0)
+        die(EXIT_BAD_INPUT, "the firmware %s is not an AVR ELF simavr can load", B.elf);
+    snprintf(fw.mmcu, sizeof fw.mmcu, "%s", B.mcu);
+    fw.frequency = B.freq;
+    B.avr = avr_make_mcu_by_name(B.mcu);
+    if (!B.avr)
+        die(EXIT_BAD_INPUT, "simavr has no MCU named %s", B.mcu);
+    avr_init(B.avr);
+    B.avr->log = LOG_ERROR;
+    avr_load_firmware(B.avr, &fw);
+    B.avr->frequency = B.freq;
+    B.avr->vcc = B.avr->avcc = millivolts(B.avcc);
+    B.avr->aref = millivolts(B.aref);
+    B.adc = find_adc(B.avr);
+    if (!B.adc)
+        die(EXIT_FAILED, "simavr's %s has no ADC module", B.mcu);
+
+    uint32_t flags = 0;
+    avr_ioctl(B.avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+    flags &= ~AVR_UART_FLAG_STDIO; /* the bytes go to the pty only */
+    avr_ioctl(B.avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+    avr_irq_register_notify(avr_io_getirq(B.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), on_uart_byte, NULL);
+    avr_irq_register_notify(avr_io_getirq(B.avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_OUT_TRIGGER), on_adc_trigger, NULL);
+
+    if (B.trace[0] && !(B.trace_f = fopen(B.trace, "w")))
+        die(EXIT_BAD_INPUT, "cannot write the trace %s: %s", B.trace, strerror(errno));
+    if (B.sent[0] && !(B.sent_f = fopen(B.sent, "wb")))
+        die(EXIT_BAD_INPUT, "cannot write %s: %s", B.sent, strerror(errno));
+    if (!B.sweep)
+        init_fmus();
+
+    struct sigaction sa = {0};
+    sa.sa_handler = on_stop;
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    sa.sa_handler = on_reset;
+    sigaction(SIGUSR1, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    open_pty();
+    fprintf(stderr, "virtual_uno: %s on an emulated %s at %u Hz; UART0 on %s, linked at %s\n", B.elf, B.mcu, B.freq,
+            B.slave, B.link);
+    fflush(stderr);
+
+    const char *stopped = "duration";
+    int code = 0;
+    double wall0 = monotonic(), pace_wall = 0, pace_sim = 0, wall_running = 0;
+    uint64_t end_cycles = B.duration > 0 ? (uint64_t)llround(B.duration * B.freq) : UINT64_MAX;
+    int state = cpu_Running;
+    while (!stop_signal) {
+        int present = host_present();
+        if (present && !B.host) { /* a host opened the port: DTR resets an UNO */
+            B.host = 1;
+            if (B.reset_on_open || B.boots == 0)
+                reset_board(B.boots == 0 ? "power-on" : "host opened the port");
+            pace_wall = monotonic();
+            pace_sim = sim_time();
+        } else if (!present && B.host) {
+            B.host = 0;
+            B.out_len = 0;
+        }
+        if (!B.host) {
+            usleep(20000); /* nobody listens: the board waits (its time stands still) */
+            continue;
+        }
+        if (reset_request) {
+            reset_request = 0;
+            reset_board("reset (SIGUSR1)");
+        }
+        if (B.out_len && !flush_out()) { /* the host is not reading: hold the MCU until it does */
+            struct pollfd p = {B.master, POLLOUT, 0};
+            poll(&p, 1, 10);
+            continue;
+        }
+        double t0 = monotonic();
+        for (int i = 0; i < SLICE && total_cycles() < end_cycles; i++) {
+            state = avr_run(B.avr);
+            if (state == cpu_Done || state == cpu_Crashed)
+                break;
+        }
+        wall_running += monotonic() - t0;
+        flush_out();
+        if (state == cpu_Done || state == cpu_Crashed) {
+            fprintf(stderr, "virtual_uno: error: the firmware %s at pc 0x%x, %.6f simulated s after its reset\n",
+                    state == cpu_Crashed ? "crashed" : "stopped (sleep with interrupts off)", B.avr->pc,
+                    (double)(total_cycles() - B.boot_cycle) / B.freq);
+            stopped = "firmware stopped";
+            code = EXIT_FAILED;
+            break;
+        }
+        if (!B.printed_since_boot && (double)(total_cycles() - B.boot_cycle) / B.freq > B.silence) {
+            fprintf(stderr, "virtual_uno: error: the firmware printed nothing on UART0 within %g simulated s of its "
+                            "reset (%s): is it a sketch that calls Serial.begin and prints?\n",
+                    B.silence, B.elf);
+            stopped = "firmware silent";
+            code = EXIT_FAILED;
+            break;
+        }
+        if (total_cycles() >= end_cycles) {
+            stopped = "duration";
+            break;
+        }
+        if (B.speed > 0) { /* X times real time: wait while the MCU is ahead of the wall clock */
+            double ahead = (sim_time() - pace_sim) / B.speed - (monotonic() - pace_wall);
+            if (ahead > 0.002)
+                usleep((useconds_t)(ahead * 1e6));
+        }
+    }
+    if (stop_signal)
+        stopped = "signal";
+    /* the pty drops what is unread when it closes: give the host up to 2 s to read it all */
+    double deadline = monotonic() + 2.0;
+    while (monotonic() < deadline && host_present()) {
+        flush_out();
+        int unread = unread_bytes();
+        if (B.out_len == 0 && unread == 0)
+            break;
+        usleep(10000);
+    }
+    int unread = host_present() ? unread_bytes() : -1;
+    remove_link();
+    close(B.master);
+    if (B.trace_f)
+        fclose(B.trace_f);
+    if (B.sent_f)
+        fclose(B.sent_f);
+    double wall = monotonic() - wall0;
+    double simulated = sim_time();
+    printf("{\"ok\": %s, \"stopped\": \"%s\", \"simulated_s\": %.6f, \"wall_s\": %.3f, \"running_wall_s\": %.3f, "
+           "\"speed\": %.4f, \"boots\": %d, \"conversions\": %ld, \"bytes_emitted\": %llu, \"bytes_sent\": %llu, "
+           "\"unread_at_close\": %d, \"sensor_steps\": %ld, \"port\": \"%s\", \"link\": \"%s\"}\n",
+           code == 0 ? "true" : "false", stopped, simulated, wall, wall_running,
+           wall_running > 0 ? simulated / wall_running : 0.0, B.boots, B.conversions,
+           (unsigned long long)B.bytes_emitted, (unsigned long long)B.bytes_sent, unread, B.steps, B.slave, B.link);
+    fflush(stdout);
+    if (!B.sweep)
+        free_fmus();
+    avr_terminate(B.avr);
+    return code;
+}
