@@ -664,6 +664,15 @@ static void read_config(const char *path)
             B.avcc);
 }
 
+/* simavr's own messages: warnings and errors to stderr (stdout carries the summary only) */
+static void simavr_logger(struct avr_t *avr, const int level, const char *format, va_list ap)
+{
+    if (level > (avr ? avr->log : LOG_WARNING) || level > LOG_WARNING)
+        return;
+    fputs("virtual_uno: simavr: ", stderr);
+    vfprintf(stderr, format, ap);
+}
+
 /* ---- main ------------------------------------------------------------------------------------------ */
 int main(int argc, char **argv)
 {
@@ -681,6 +690,7 @@ int main(int argc, char **argv)
     B.reset_on_open = 1;
     for (int i = 0; i < 8; i++)
         B.pin_fmu[i] = -1;
+    avr_global_logger_set(simavr_logger);
     read_config(argv[1]);
 
     if (access(B.elf, R_OK) != 0)
@@ -695,7 +705,7 @@ int main(int argc, char **argv)
     if (!B.avr)
         die(EXIT_BAD_INPUT, "simavr has no MCU named %s", B.mcu);
     avr_init(B.avr);
-    B.avr->log = LOG_ERROR;
+    B.avr->log = LOG_WARNING;
     avr_load_firmware(B.avr, &fw);
     B.avr->frequency = B.freq;
     B.avr->vcc = B.avr->avcc = millivolts(B.avcc);

@@ -1,0 +1,229 @@
+"""The virtual UNO's config (build/firmware/virtual_uno CONFIG), written from a bench scenario.
+
+The board (firmware/virtual_uno/virtual_uno.c) knows nothing of presets or orientations:
+this module turns the harness's names into what it takes: the native GravitySource and
+Accelerometer FMUs (extracted; binary, GUID, resource URI), every start value by value
+reference (the presets, the supply, the seed, the orientation's angles), the SSD's
+connections between the two, A0..A2 on vx_out, vy_out, vz_out, a schedule of
+orientations as timed changes of the GravitySource's roll, pitch and yaw, and AVcc and
+AREF from the sketch's VREF_V and EXTERNAL_AREF.
+"""
+from __future__ import annotations
+
+import math
+import re
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+ROOT = Path(__file__).resolve().parent.parent
+SKETCH = ROOT / "firmware" / "adxl335_logger" / "adxl335_logger.ino"
+FIRMWARE_DIR = ROOT / "build" / "firmware"
+ELF = FIRMWARE_DIR / "adxl335_logger.elf"
+BOARD = FIRMWARE_DIR / "virtual_uno"
+AVCC_USB = 5.0  # the UNO's 5 V rail when AVcc is not the sketch's reference
+PINS = ("vx_out", "vy_out", "vz_out")  # A0, A1, A2 (docs/wiring.md)
+SENSOR_STEP = 1e-4  # s: 1/32 of the ADXL335's 3.2 ms filter time constant at 50 Hz
+
+
+class ConfigError(ValueError):
+    """A value the board cannot take, naming it and the valid range."""
+
+
+def native_fmu(identifier: str) -> Path:
+    return ROOT / "build" / "native" / f"{identifier}.fmu"
+
+
+@dataclass(frozen=True)
+class Sketch:
+    """The constants of the logger sketch that the board and the harness need."""
+
+    rate_hz: int
+    baud: int
+    device: str
+    supply: str
+    vref: str
+    external_aref: bool
+    firmware: str
+
+    @property
+    def avcc(self) -> float:
+        """Volts on AVcc: VREF_V when AVcc is the reference, else the USB rail."""
+        return AVCC_USB if self.external_aref else float(self.vref)
+
+    @property
+    def aref(self) -> float:
+        """Volts on the AREF pin: VREF_V when wired (EXTERNAL_AREF), else 0 (not connected)."""
+        return float(self.vref) if self.external_aref else 0.0
+
+
+def read_sketch(path: Path = SKETCH) -> Sketch:
+    """The settings at the top of the .ino (the one source of them)."""
+    text = path.read_text(encoding="utf-8")
+
+    def const(name: str) -> str:
+        m = re.search(rf"\b{name}(?:\[\])?\s*=\s*([^;]+);", text)
+        if not m:
+            raise ConfigError(f"{path}: no constant {name}")
+        return m.group(1).strip()
+
+    def string(name: str) -> str:
+        return const(name).strip('"')
+
+    def integer(name: str) -> int:
+        return int(re.sub(r"[uUlL]+$", "", const(name)))
+
+    return Sketch(rate_hz=integer("SAMPLE_RATE_HZ"), baud=integer("BAUD"), device=string("DEVICE"),
+                  supply=string("SUPPLY_V"), vref=string("VREF_V"), external_aref=const("EXTERNAL_AREF") == "true",
+                  firmware=string("FIRMWARE"))
+
+
+@dataclass
+class Config:
+    """What the board runs: written by `write` as the board's config file."""
+
+    link: Path
+    elf: Path = ELF
+    avcc: float = 5.0
+    aref: float = 0.0
+    duration: float = 0.0  # simulated s; 0: until stopped
+    speed: float = 0.0  # x real time; 0: as fast as it goes
+    sensor_step: float = SENSOR_STEP
+    silence: float = 2.0
+    adc: str = "datasheet"
+    reset_on_open: bool = True
+    trace: Optional[Path] = None
+    sent: Optional[Path] = None
+    lines: list[str] = field(default_factory=list)  # fmu, start values, connections, pins, schedule
+
+    def check(self) -> None:
+        if not (math.isfinite(self.duration) and self.duration >= 0):
+            raise ConfigError(f"duration = {self.duration!r} s: expected simulated seconds >= 0 (0: until stopped)")
+        if not (math.isfinite(self.speed) and 0 <= self.speed <= 1e6):
+            raise ConfigError(f"speed = {self.speed!r}: expected 0 (as fast as it goes) or a factor up to 1e6")
+        if not (0 < self.sensor_step <= 0.1):
+            raise ConfigError(f"sensor step = {self.sensor_step!r} s: expected 0 < step <= 0.1 s")
+        if self.adc not in ("datasheet", "simavr"):
+            raise ConfigError(f"adc = {self.adc!r}: expected datasheet or simavr")
+
+    def text(self) -> str:
+        self.check()
+        head = [
+            "# virtual UNO config (written by the harness; see firmware/virtual_uno/virtual_uno.c)",
+            f"elf {self.elf}", f"link {self.link}", f"avcc {self.avcc!r}", f"aref {self.aref!r}",
+            f"duration {self.duration!r}", f"speed {self.speed!r}", f"sensor_step {self.sensor_step!r}",
+            f"silence {self.silence!r}", f"adc {self.adc}", f"reset_on_open {int(self.reset_on_open)}",
+        ]
+        if self.trace:
+            head.append(f"trace {self.trace}")
+        if self.sent:
+            head.append(f"sent {self.sent}")
+        return "\n".join(head + self.lines) + "\n"
+
+    def write(self, path: Path) -> Path:
+        path.write_text(self.text(), encoding="utf-8")
+        return path
+
+
+def _fmu_lines(name: str, fmu: Path, unzip_root: Path) -> tuple[list[str], dict]:
+    """The `fmu` line of one native FMU (extracted under unzip_root) and its variables by name."""
+    from fmpy import read_model_description
+
+    if not fmu.exists():
+        raise ConfigError(f"{fmu} does not exist: run `python3 build.py build` (the native FMUs)")
+    md = read_model_description(str(fmu))
+    dest = unzip_root / name
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(dest)
+    so = dest / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    if not so.exists():
+        raise ConfigError(f"{fmu} has no linux64 binary ({so.relative_to(dest)})")
+    uri = (dest / "resources").resolve().as_uri()
+    if any(c.isspace() for c in f"{so}{uri}{md.guid}"):
+        raise ConfigError(f"{dest}: the board's config takes paths without spaces")
+    return [f"fmu {name} {so} {md.guid} {uri}"], {v.name: v for v in md.modelVariables}
+
+
+def _start(name: str, var, value) -> str:
+    kind = {"Real": "real", "Integer": "int", "Boolean": "bool"}[var.type]
+    if kind == "real":
+        text = repr(float(value))
+    elif kind == "int":
+        text = str(int(value))
+    else:
+        text = "1" if value in (True, 1, "true", "1") else "0"
+    return f"{kind} {name} {var.valueReference} {text}  # {var.name}"
+
+
+def bench_lines(accelerometer: dict, gravity: dict, schedule: Sequence[tuple[float, dict]] = (),
+                unzip_root: Optional[Path] = None) -> list[str]:
+    """The analog side: GravitySource -> Accelerometer (native FMUs), their start values,
+    A0..A2 on vx/vy/vz, and `schedule` (time, {gravity parameter: value}) as timed changes."""
+    from harness import ssp_pack
+
+    unzip_root = Path(unzip_root or tempfile.mkdtemp(prefix="virtual_uno_"))
+    lines: list[str] = []
+    variables = {}
+    for comp, ident, starts in (("gravity", "GravitySource", gravity), ("accelerometer", "Accelerometer", accelerometer)):
+        fl, vs = _fmu_lines(comp, native_fmu(ident), unzip_root)
+        variables[comp] = vs
+        lines += fl
+        for key, value in starts.items():
+            if key not in vs:
+                raise ConfigError(f"{ident} has no variable {key!r}")
+            lines.append(_start(comp, vs[key], value))
+    for src, sc, dst, dc in ssp_pack.connections():
+        if src in variables and dst in variables:
+            lines.append(f"connect {src} {variables[src][sc].valueReference} {dst} {variables[dst][dc].valueReference}"
+                         f"  # {src}.{sc} -> {dst}.{dc}")
+    for ch, out in enumerate(PINS):
+        lines.append(f"pin {ch} accelerometer {variables['accelerometer'][out].valueReference}  # A{ch} <- {out}")
+    last = -math.inf
+    for t, values in schedule:
+        if not (math.isfinite(t) and t >= 0) or t < last:
+            raise ConfigError(f"schedule time {t!r} s: expected simulated seconds >= 0, in increasing order")
+        last = t
+        for key, value in values.items():
+            var = variables["gravity"].get(key)
+            if var is None or var.type != "Real" or var.causality != "parameter" or var.variability != "tunable":
+                raise ConfigError(f"schedule: {key!r} is not a tunable Real parameter of the GravitySource")
+            lines.append(f"at {float(t)!r} gravity {var.valueReference} {float(value)!r}  # {key}")
+    return lines
+
+
+def parse_schedule(text: str) -> list[tuple[float, str]]:
+    """'z-up@0,x-up@2.5' -> [(0.0, 'z-up'), (2.5, 'x-up')] (checked: known names, increasing times)."""
+    from harness import orientations
+
+    out: list[tuple[float, str]] = []
+    for item in [s.strip() for s in text.split(",") if s.strip()]:
+        name, sep, when = item.partition("@")
+        if not sep:
+            raise ConfigError(f"schedule item {item!r}: expected ORIENTATION@SECONDS, e.g. x-up@2.5")
+        if name not in orientations.NAMES:
+            raise ConfigError(f"schedule item {item!r}: unknown orientation; known: {', '.join(orientations.NAMES)}")
+        try:
+            t = float(when)
+        except ValueError:
+            raise ConfigError(f"schedule item {item!r}: {when!r} is not a number of seconds") from None
+        if not (math.isfinite(t) and t >= 0) or (out and t <= out[-1][0]):
+            raise ConfigError(f"schedule item {item!r}: times must be >= 0 and increasing")
+        out.append((t, name))
+    if not out:
+        raise ConfigError("the schedule is empty; expected e.g. z-up@0,x-up@2")
+    return out
+
+
+def scenario_config(scenario, link: Path, sketch: Optional[Sketch] = None, schedule: Sequence[tuple[float, str]] = (),
+                    unzip_root: Optional[Path] = None, **settings) -> Config:
+    """A Config for a harness Scenario (preset, gravity, orientation, supply, seed), the
+    sketch's reference voltages, and an optional schedule of named orientations."""
+    from harness import orientations
+
+    sketch = sketch or read_sketch()
+    args = scenario.arguments()
+    times = [(t, orientations.angles(name)) for t, name in schedule]
+    lines = bench_lines(args["accelerometer"], args["gravity"], times, unzip_root)
+    return Config(link=Path(link), avcc=sketch.avcc, aref=sketch.aref, lines=lines, **settings)
