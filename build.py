@@ -159,10 +159,11 @@ def build_all() -> None:
             build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
-    # further steps (the SSP, the native FMUs), one script each, run in name order
-    for step in sorted((ROOT / "tools" / "build_steps").glob("*.py")):
-        log(f"step {step.name}")
-        subprocess.run([sys.executable, str(step)], check=True, cwd=ROOT)
+    # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP
+    from tools.build_steps import native, ssp
+
+    ssp.build(BUILD)
+    native.build(BUILD / "native")
 
 
 # -- verbs -------------------------------------------------------------------------

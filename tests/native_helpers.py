@@ -18,7 +18,7 @@ MODELS = ("Accelerometer", "GravitySource", "ArduinoADC")
 
 
 def load_tool(path: Path, name: str):
-    """A module from a file whose name is no identifier (tools/build_steps/30_native.py)."""
+    """A module from a file of a folder that is no package (tools/make_vectors.py, crosscheck/)."""
     if name in sys.modules:
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, path)
@@ -33,7 +33,10 @@ def vectors():
 
 
 def native_step():
-    return load_tool(ROOT / "tools" / "build_steps" / "30_native.py", "native_build_step")
+    """The native build step (tools/build_steps/native.py)."""
+    from tools.build_steps import native as step
+
+    return step
 
 
 def pythonfmu(model: str) -> Path:
