@@ -39,9 +39,9 @@ import struct
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Iterable, Sequence
 
 # IEEE double arithmetic exactly as written: bit-identical to the Python model and to gcc's linux64
 EXACT_FP_FLAGS = ("-ffp-contract=off", "-fno-fast-math")

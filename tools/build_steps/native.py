@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import subprocess
 import zipfile
-from pathlib import Path
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 from fmu_src.common.codegen import c_header
 from fmu_src.common.description import COSIMULATION, model_description, to_bytes
