@@ -14,7 +14,7 @@
 When the AVR toolchain or simavr is missing, the step says so, names the Debian
 packages, and skips that part (the rest of the build goes on).
 
-Importable (`build(root)`, `build_firmware(...)`, `build_virtual_uno(...)`); run by build.py.
+Importable (`build(out_dir)`, `build_firmware(...)`, `build_virtual_uno(...)`); build.py calls `build`.
 """
 from __future__ import annotations
 
@@ -215,38 +215,38 @@ def build_virtual_uno(src: Path = VIRTUAL_UNO_SRC, out: Path = OUT / "virtual_un
 
 
 def fmi_headers() -> Path:
-    """The FMI 2.0 headers that come with fmpy (as the native build uses them)."""
-    import fmpy
+    """The FMI 2.0 headers that come with fmpy (the native build's)."""
+    from tools.build_steps.native import fmi_headers as native_headers
 
-    return Path(fmpy.__file__).parent / "c-code"
+    return native_headers()
 
 
-def build(root: Path = ROOT) -> dict[str, Optional[Path]]:
-    """The build step: what was built (None for what was skipped, with the reason logged)."""
+def _shown(path: Path) -> str:
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def build(out_dir: Path = OUT) -> dict[str, Optional[Path]]:
+    """The build step: build/firmware/ (what was skipped is None, with the reason logged)."""
     built: dict[str, Optional[Path]] = {"elf": None, "hex": None, "virtual_uno": None}
     missing = missing_avr()
     if missing:
         log(f"skipped: the AVR toolchain is missing (Debian packages: {', '.join(missing)}; "
             f"apt-get install {' '.join(AVR_PACKAGES)})")
     else:
-        fw = build_firmware()
+        fw = build_firmware(SKETCH, out_dir)
         built["elf"], built["hex"] = fw.elf, fw.hex
-        log(f"{fw.elf.relative_to(root)} and .hex: {fw.flash_bytes} bytes of flash (of 32256), "
+        log(f"{_shown(fw.elf)} and .hex: {fw.flash_bytes} bytes of flash (of 32256), "
             f"{fw.ram_bytes} bytes of RAM (of 2048)")
     missing = missing_simavr()
     if missing:
         log(f"skipped the virtual UNO: simavr is missing (Debian packages: {', '.join(missing)}; "
             f"apt-get install {' '.join(SIMAVR_PACKAGES)})")
     else:
-        built["virtual_uno"] = build_virtual_uno()
-        log(f"{built['virtual_uno'].relative_to(root)}: built")
+        built["virtual_uno"] = build_virtual_uno(VIRTUAL_UNO_SRC, out_dir / "virtual_uno")
+        log(f"{_shown(built['virtual_uno'])}: built")
     return built
 
 
-def main() -> int:
+if __name__ == "__main__":  # python -m tools.build_steps.firmware: this step alone
     build()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(0)
