@@ -92,7 +92,8 @@ class Config:
     speed: float = 0.0  # x real time; 0: as fast as it goes
     sensor_step: float = SENSOR_STEP
     silence: float = 2.0
-    adc: str = "datasheet"
+    adc: str = "datasheet"  # the ADC transfer: the datasheet's (simavr corrected) or simavr's own
+    uart: str = "datasheet"  # a byte's time on UART0: the USART's frame, or simavr's (a bit longer)
     reset_on_open: bool = True
     trace: Optional[Path] = None
     sent: Optional[Path] = None
@@ -105,8 +106,9 @@ class Config:
             raise ConfigError(f"speed = {self.speed!r}: expected 0 (as fast as it goes) or a factor up to 1e6")
         if not (0 < self.sensor_step <= 0.1):
             raise ConfigError(f"sensor step = {self.sensor_step!r} s: expected 0 < step <= 0.1 s")
-        if self.adc not in ("datasheet", "simavr"):
-            raise ConfigError(f"adc = {self.adc!r}: expected datasheet or simavr")
+        for key in ("adc", "uart"):
+            if getattr(self, key) not in ("datasheet", "simavr"):
+                raise ConfigError(f"{key} = {getattr(self, key)!r}: expected datasheet or simavr")
 
     def text(self) -> str:
         self.check()
@@ -114,7 +116,7 @@ class Config:
             "# virtual UNO config (written by the harness; see firmware/virtual_uno/virtual_uno.c)",
             f"elf {self.elf}", f"link {self.link}", f"avcc {self.avcc!r}", f"aref {self.aref!r}",
             f"duration {self.duration!r}", f"speed {self.speed!r}", f"sensor_step {self.sensor_step!r}",
-            f"silence {self.silence!r}", f"adc {self.adc}", f"reset_on_open {int(self.reset_on_open)}",
+            f"silence {self.silence!r}", f"adc {self.adc}", f"uart {self.uart}", f"reset_on_open {int(self.reset_on_open)}",
         ]
         if self.trace:
             head.append(f"trace {self.trace}")

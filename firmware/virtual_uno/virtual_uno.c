@@ -39,6 +39,7 @@
  *   sensor_step S            the FMUs' communication step (default 1e-4)
  *   silence S                the firmware must print within S simulated s of a reset (default 2)
  *   adc datasheet|simavr     the transfer (above)
+ *   uart datasheet|simavr    a byte's time on UART0: the USART's frame (default), or simavr's (one bit more)
  *   trace PATH               one line per conversion (and per boot) for the tests
  *   sent PATH                every byte written into the pty, as written
  *   reset_on_open 0|1        reset when a host opens the port (default 1)
@@ -156,7 +157,7 @@ typedef struct {
     char elf[4096], link[4096], mcu[64], trace[4096], sent[4096];
     uint32_t freq;
     double avcc, aref, duration, speed, sensor_step, silence;
-    int adc_simavr, reset_on_open;
+    int adc_simavr, uart_simavr, reset_on_open;
     int sweep;
     double sweep_v0, sweep_dv, sweep_vmax;
     /* the analog side */
@@ -174,6 +175,8 @@ typedef struct {
     /* the board */
     avr_t *avr;
     avr_adc_t *adc;
+    avr_uart_t *uart;
+    avr_cycle_count_t uart_simavr_cycles, uart_frame_cycles; /* a byte's time: simavr's, the datasheet's */
     uint64_t cycle_base; /* cycles before the last reset (the analog world goes on through resets) */
     long conversions;
     int boots;
@@ -408,12 +411,38 @@ static void on_adc_trigger(struct avr_irq_t *irq, uint32_t value, void *param)
 }
 
 /* ---- UART0 -> the pty ------------------------------------------------------------------- */
+/* simavr times a byte as 1 start + data + 1 parity + stop bits whether or not parity is on
+ * (avr_uart.c, avr_uart_baud_write): 11 bits for 8N1, where the USART sends 10 (datasheet,
+ * "Frame Formats").  With `uart datasheet` the frame is timed from the registers as the
+ * USART does: (1 + data + parity + stop) bits of (UBRR0 + 1) * (U2X0 ? 8 : 16) cycles. */
+#define UCSR0A 0xC0
+#define UCSR0B 0xC1
+#define UCSR0C 0xC2
+#define UBRR0L 0xC4
+#define UBRR0H 0xC5
+static void fix_uart_timing(void)
+{
+    if (!B.uart)
+        return;
+    const uint8_t *d = B.avr->data;
+    uint32_t ubrr = d[UBRR0L] | ((uint32_t)(d[UBRR0H] & 0x0F) << 8);
+    uint32_t per_bit = (ubrr + 1) * ((d[UCSR0A] & 0x02) ? 8 : 16);
+    static const int databits[8] = {5, 6, 7, 8, 8, 8, 8, 9};
+    int db = databits[((d[UCSR0C] >> 1) & 3) | ((d[UCSR0B] & 0x04) ? 4 : 0)];
+    int parity = ((d[UCSR0C] >> 4) & 3) != 0, stop = 1 + ((d[UCSR0C] >> 3) & 1);
+    B.uart_simavr_cycles = B.uart->cycles_per_byte == B.uart_frame_cycles ? B.uart_simavr_cycles : B.uart->cycles_per_byte;
+    B.uart_frame_cycles = (avr_cycle_count_t)per_bit * (avr_cycle_count_t)(1 + db + parity + stop);
+    if (!B.uart_simavr)
+        B.uart->cycles_per_byte = B.uart_frame_cycles;
+}
+
 static void on_uart_byte(struct avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq;
     (void)param;
     B.bytes_emitted++;
     B.printed_since_boot = 1;
+    fix_uart_timing(); /* before simavr starts this byte's timer (it does so after this notification) */
     B.last_byte_cycle = total_cycles();
     if (!B.host)
         return; /* nobody has the port open: the bytes go nowhere, as on a board without a host */
@@ -523,6 +552,14 @@ static void reset_board(const char *why)
         fprintf(B.trace_f, "boot %d %llu %s\n", B.boots, (unsigned long long)B.boot_cycle, why);
 }
 
+static avr_uart_t *find_uart0(avr_t *avr)
+{
+    for (avr_io_t *io = avr->io_port; io; io = io->next)
+        if (io->kind && !strcmp(io->kind, "uart") && ((avr_uart_t *)io)->name == '0')
+            return (avr_uart_t *)io; /* avr_io_t is the first member of avr_uart_t */
+    return NULL;
+}
+
 static avr_adc_t *find_adc(avr_t *avr)
 {
     for (avr_io_t *io = avr->io_port; io; io = io->next)
@@ -599,6 +636,14 @@ static void read_config(const char *path)
                 B.adc_simavr = 0;
             else
                 die(EXIT_BAD_INPUT, "config %s, line %d: adc '%s': expected datasheet or simavr", path, lineno, a[1]);
+        } else if (!strcmp(k, "uart")) {
+            NEED(1);
+            if (!strcmp(a[1], "simavr"))
+                B.uart_simavr = 1;
+            else if (!strcmp(a[1], "datasheet"))
+                B.uart_simavr = 0;
+            else
+                die(EXIT_BAD_INPUT, "config %s, line %d: uart '%s': expected datasheet or simavr", path, lineno, a[1]);
         } else if (!strcmp(k, "fmu")) {
             NEED(4);
             load_fmu(a[1], a[2], a[3], a[4]);
@@ -711,8 +756,9 @@ int main(int argc, char **argv)
     B.avr->vcc = B.avr->avcc = millivolts(B.avcc);
     B.avr->aref = millivolts(B.aref);
     B.adc = find_adc(B.avr);
-    if (!B.adc)
-        die(EXIT_FAILED, "simavr's %s has no ADC module", B.mcu);
+    B.uart = find_uart0(B.avr);
+    if (!B.adc || !B.uart)
+        die(EXIT_FAILED, "simavr's %s has no ADC or no UART0", B.mcu);
 
     uint32_t flags = 0;
     avr_ioctl(B.avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
@@ -827,10 +873,13 @@ int main(int argc, char **argv)
     double simulated = sim_time();
     printf("{\"ok\": %s, \"stopped\": \"%s\", \"simulated_s\": %.6f, \"wall_s\": %.3f, \"running_wall_s\": %.3f, "
            "\"speed\": %.4f, \"boots\": %d, \"conversions\": %ld, \"bytes_emitted\": %llu, \"bytes_sent\": %llu, "
-           "\"unread_at_close\": %d, \"sensor_steps\": %ld, \"port\": \"%s\", \"link\": \"%s\"}\n",
+           "\"unread_at_close\": %d, \"sensor_steps\": %ld, \"uart_cycles_per_byte\": %llu, "
+           "\"uart_cycles_per_byte_simavr\": %llu, \"port\": \"%s\", \"link\": \"%s\"}\n",
            code == 0 ? "true" : "false", stopped, simulated, wall, wall_running,
            wall_running > 0 ? simulated / wall_running : 0.0, B.boots, B.conversions,
-           (unsigned long long)B.bytes_emitted, (unsigned long long)B.bytes_sent, unread, B.steps, B.slave, B.link);
+           (unsigned long long)B.bytes_emitted, (unsigned long long)B.bytes_sent, unread, B.steps,
+           (unsigned long long)(B.uart ? B.uart->cycles_per_byte : 0), (unsigned long long)B.uart_simavr_cycles, B.slave,
+           B.link);
     fflush(stdout);
     if (!B.sweep)
         free_fmus();
