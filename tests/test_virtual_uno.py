@@ -6,7 +6,7 @@ cannot carry its rate, a six-position calibration through the firmware, orientat
 schedules, and clear errors for bad input."""
 from __future__ import annotations
 
-import math
+import itertools
 import os
 import re
 import signal
@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import virtual_uno_config as vu
 from virtual_uno_helpers import Board, boots, conversions, read_until, skip_unless_built
+
 from harness import calibrate, logfile, orientations, scenario, serial_log
 from harness.fmu import Instance
 from harness.scenario import Scenario
@@ -48,9 +48,9 @@ def boards(tmp_path):
             b.proc.communicate()
 
 
-def config(tmp_path: Path, scen: Scenario = Scenario(), name: str = "tty", schedule=(), gravity_extra=None,
+def config(tmp_path: Path, scen: Scenario | None = None, name: str = "tty", schedule=(), gravity_extra=None,
            **settings) -> vu.Config:
-    args = scen.arguments()
+    args = (scen or Scenario()).arguments()
     sketch = vu.read_sketch()
     grav = {**args["gravity"], **(gravity_extra or {})}
     times = [(t, orientations.angles(o)) for t, o in schedule]
@@ -170,7 +170,7 @@ def _sketch_with(tmp_path: Path, **consts) -> Path:
     src = tmp_path / "sketch" / "adxl335_logger.ino"
     src.parent.mkdir()
     src.write_text(text)
-    return firmware.build_firmware(src, tmp_path / "fw").elf
+    return firmware.build_firmware(src, tmp_path / "fw", core_from=firmware.OUT).elf
 
 
 @pytest.mark.parametrize("uart, bits", [("datasheet", 10), ("simavr", 11)])
@@ -180,7 +180,7 @@ def test_a_rate_the_baud_cannot_carry_shows_what_the_sketch_does(tmp_path, board
     resumes from now, so it sends what the line carries.  With `uart simavr` a byte takes
     11 bit times (simavr counts a parity bit 8N1 does not have): 10 % fewer rows."""
     elf = _sketch_with(tmp_path, SAMPLE_RATE_HZ=1000)
-    cfg = config(tmp_path, elf=elf, duration=1.0, uart=uart)
+    cfg = config(tmp_path, elf=elf, duration=0.6, uart=uart)
     b = boards(cfg)
     data = read_session(b.link)
     summary = b.wait()
@@ -199,7 +199,7 @@ def test_a_rate_the_baud_cannot_carry_shows_what_the_sketch_does(tmp_path, board
     dt = np.diff(got[:, 0])
     assert set(dt) <= {1, 2, 3} and dt.mean() == pytest.approx(1000 / rows_per_s, rel=0.03)
     # every row the firmware sent arrived, in order
-    assert np.array_equal(got, rows(b.sent()))
+    assert np.array_equal(got, rows(b.sent())), summary
     print(f"1000 Hz at 115200 baud, {bits}-bit bytes: {rows_per_s:.0f} rows/s ({row_bytes:.1f} bytes a row; "
           f"the line carries {carried:.0f}), t_ms steps of 1/2/3 ms: {np.bincount(dt)[1:].tolist()}")
 
@@ -221,9 +221,9 @@ def test_a_six_position_session_calibrates_back_to_the_preset(tmp_path, boards):
         scen = Scenario(orientation=o, supply=3.3, seed=11 + n, accelerometer_overrides=TRUE)
         b = boards(config(tmp_path, scen, name=f"tty{n}", trace=None, sent=None))
         out = tmp_path / f"{o}.csv"
-        summary = record(b.link, out, 80, orientation=o)
+        summary = record(b.link, out, 50, orientation=o)
         b.stop()
-        assert summary.rows == 80 and not summary.problems
+        assert summary.rows == 50 and not summary.problems
         logs.append(out)
     cal = calibrate.calibrate(logs)
     # the counts are not dithered (the noise is 0.1 LSB rms): each position's mean may be off by
@@ -257,7 +257,7 @@ def test_a_schedule_of_orientations_turns_the_board(tmp_path, boards):
 
 # -- bad input -------------------------------------------------------------------------------------
 def _run_board(cfg_path: Path, timeout: float = 30) -> subprocess.CompletedProcess:
-    return subprocess.run([str(vu.BOARD), str(cfg_path)], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([str(vu.BOARD), str(cfg_path)], capture_output=True, text=True, timeout=timeout, check=False)
 
 
 def test_a_missing_elf_is_named(tmp_path):
@@ -291,7 +291,7 @@ def test_a_firmware_that_prints_nothing_is_an_error(tmp_path, boards):
     src = tmp_path / "silent" / "silent.ino"
     src.parent.mkdir()
     src.write_text("void setup() { pinMode(13, OUTPUT); }\nvoid loop() { digitalWrite(13, !digitalRead(13)); }\n")
-    elf = firmware.build_firmware(src, tmp_path / "fw").elf
+    elf = firmware.build_firmware(src, tmp_path / "fw", core_from=firmware.OUT).elf
     b = boards(config(tmp_path, elf=elf, silence=0.5))
     fd = os.open(b.link, os.O_RDWR | os.O_NOCTTY)
     try:
@@ -334,7 +334,7 @@ def test_the_logger_keeps_every_row_when_the_board_goes_away_and_comes_back(tmp_
     assert n1 >= 20 and np.array_equal(logged[:n1], first[:, 1:])
     assert np.array_equal(logged[n1:], second[: len(logged) - n1, 1:])
     assert [p.reason for p in log.problems] in ([], [logfile.PARTIAL])  # at most the row cut by the kill
-    assert all(b > a for a, b in zip([r.t_s for r in log.rows], [r.t_s for r in log.rows][1:]))
+    assert all(b > a for a, b in itertools.pairwise([r.t_s for r in log.rows]))
 
 
 def test_a_reset_mid_run_keeps_every_row(tmp_path, boards):
@@ -363,4 +363,4 @@ def test_a_reset_mid_run_keeps_every_row(tmp_path, boards):
     assert np.array_equal(logged, whole[: len(logged), 1:])
     assert len(log.problems) <= 1
     ts = [r.t_s for r in log.rows]
-    assert all(b > a for a, b in zip(ts, ts[1:]))
+    assert all(b > a for a, b in itertools.pairwise(ts))

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import virtual_uno_config as vu
 from virtual_uno_helpers import Board, conversions, read_until, skip_unless_built
+
 from harness.fmu import Instance
 
 V0, DV, VMAX = 0.0, 0.0017, 5.2  # 1.7 mV steps (no simple ratio to the 4.883 mV LSB), past the reference
@@ -30,7 +30,7 @@ def fast_elf(tmp_path_factory):
     assert n == 1
     (tmp / "src").mkdir()
     (tmp / "src" / "adxl335_logger.ino").write_text(text)
-    return firmware.build_firmware(tmp / "src" / "adxl335_logger.ino", tmp / "out").elf
+    return firmware.build_firmware(tmp / "src" / "adxl335_logger.ino", tmp / "out", core_from=firmware.OUT).elf
 
 
 def sweep(tmp_path: Path, elf: Path, adc: str) -> tuple[np.ndarray, np.ndarray, list]:

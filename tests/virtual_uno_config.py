@@ -14,9 +14,9 @@ import math
 import re
 import tempfile
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence
 
 ROOT = Path(__file__).resolve().parent.parent
 SKETCH = ROOT / "firmware" / "adxl335_logger" / "adxl335_logger.ino"
@@ -95,8 +95,8 @@ class Config:
     adc: str = "datasheet"  # the ADC transfer: the datasheet's (simavr corrected) or simavr's own
     uart: str = "datasheet"  # a byte's time on UART0: the USART's frame, or simavr's (a bit longer)
     reset_on_open: bool = True
-    trace: Optional[Path] = None
-    sent: Optional[Path] = None
+    trace: Path | None = None
+    sent: Path | None = None
     lines: list[str] = field(default_factory=list)  # fmu, start values, connections, pins, schedule
 
     def check(self) -> None:
@@ -160,7 +160,7 @@ def _start(name: str, var, value) -> str:
 
 
 def bench_lines(accelerometer: dict, gravity: dict, schedule: Sequence[tuple[float, dict]] = (),
-                unzip_root: Optional[Path] = None) -> list[str]:
+                unzip_root: Path | None = None) -> list[str]:
     """The analog side: GravitySource -> Accelerometer (native FMUs), their start values,
     A0..A2 on vx/vy/vz, and `schedule` (time, {gravity parameter: value}) as timed changes."""
     from harness import ssp_pack
@@ -218,8 +218,8 @@ def parse_schedule(text: str) -> list[tuple[float, str]]:
     return out
 
 
-def scenario_config(scenario, link: Path, sketch: Optional[Sketch] = None, schedule: Sequence[tuple[float, str]] = (),
-                    unzip_root: Optional[Path] = None, **settings) -> Config:
+def scenario_config(scenario, link: Path, sketch: Sketch | None = None, schedule: Sequence[tuple[float, str]] = (),
+                    unzip_root: Path | None = None, **settings) -> Config:
     """A Config for a harness Scenario (preset, gravity, orientation, supply, seed), the
     sketch's reference voltages, and an optional schedule of named orientations."""
     from harness import orientations

@@ -13,10 +13,8 @@ import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import pytest
-
 import virtual_uno_config as vu
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,7 +73,7 @@ class Board:
         self.path = config.write(tmp / f"board{os.getpid()}_{time.monotonic_ns()}.cfg")
         self.proc = subprocess.Popen([str(vu.BOARD), str(self.path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                      text=True)
-        self.summary: Optional[dict] = None
+        self.summary: dict | None = None
         self.stderr = ""
         if wait_link:
             deadline = time.monotonic() + 20

@@ -26,8 +26,9 @@ for p in (ROOT, ROOT / "tests"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-import virtual_uno_config as vu  # noqa: E402
-from harness.scenario import Scenario  # noqa: E402
+import virtual_uno_config as vu
+
+from harness.scenario import Scenario
 
 
 def _drain(link: Path, stop: threading.Event) -> None:

@@ -853,14 +853,21 @@ int main(int argc, char **argv)
     }
     if (stop_signal)
         stopped = "signal";
-    /* the pty drops what is unread when it closes: give the host up to 2 s to read it all */
-    double deadline = monotonic() + 2.0;
+    /* the pty drops what is unread when it closes: give the host up to 2 s to read it all.  A write
+     * reaches the tty's read queue (which TIOCINQ counts) a moment after write() returns, so the
+     * queue must stay empty for a while after the last write. */
+    double deadline = monotonic() + 2.0, last_write = monotonic();
+    int quiet = 0;
     while (monotonic() < deadline && host_present()) {
-        flush_out();
+        if (B.out_len) {
+            flush_out();
+            last_write = monotonic();
+        }
         int unread = unread_bytes();
-        if (B.out_len == 0 && unread == 0)
+        quiet = (B.out_len == 0 && unread == 0) ? quiet + 1 : 0;
+        if (quiet >= 3 && monotonic() - last_write > 0.1)
             break;
-        usleep(10000);
+        usleep(20000);
     }
     int unread = host_present() ? unread_bytes() : -1;
     remove_link();

@@ -24,7 +24,6 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 ROOT = Path(__file__).resolve().parents[2]
 SKETCH = ROOT / "firmware" / "adxl335_logger" / "adxl335_logger.ino"
@@ -127,7 +126,7 @@ def sketch_cpp(sketch: Path) -> str:
 
 # -- compiling ------------------------------------------------------------------------------------
 def _run(cmd: list[str]) -> None:
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)}\nfailed ({r.returncode}):\n{r.stdout}{r.stderr}")
 
@@ -183,11 +182,13 @@ def _size(elf: Path) -> tuple[int, int]:
     return sizes.get(".text", 0) + sizes.get(".data", 0), sizes.get(".data", 0) + sizes.get(".bss", 0)
 
 
-def build_firmware(sketch: Path = SKETCH, out: Path = OUT, name: Optional[str] = None) -> Firmware:
-    """sketch -> out/<name>.elf and .hex (name: the sketch's)."""
+def build_firmware(sketch: Path = SKETCH, out: Path = OUT, name: str | None = None,
+                   core_from: Path | None = None) -> Firmware:
+    """sketch -> out/<name>.elf and .hex (name: the sketch's); the core is built in
+    (core_from or out)/core/, so another sketch can reuse the build's core objects."""
     name = name or sketch.stem
     out.mkdir(parents=True, exist_ok=True)
-    core = build_core(out)
+    core = build_core(core_from or out)
     cpp = out / "sketch" / f"{name}.ino.cpp"
     cpp.parent.mkdir(parents=True, exist_ok=True)
     text = sketch_cpp(sketch.resolve())
@@ -225,9 +226,9 @@ def _shown(path: Path) -> str:
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
 
-def build(out_dir: Path = OUT) -> dict[str, Optional[Path]]:
+def build(out_dir: Path = OUT) -> dict[str, Path | None]:
     """The build step: build/firmware/ (what was skipped is None, with the reason logged)."""
-    built: dict[str, Optional[Path]] = {"elf": None, "hex": None, "virtual_uno": None}
+    built: dict[str, Path | None] = {"elf": None, "hex": None, "virtual_uno": None}
     missing = missing_avr()
     if missing:
         log(f"skipped: the AVR toolchain is missing (Debian packages: {', '.join(missing)}; "
