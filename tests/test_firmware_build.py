@@ -39,17 +39,23 @@ def _hex_records(path: Path) -> list[bytes]:
     return records
 
 
-def test_the_elf_is_avr_code_for_the_uno(built):
+def test_the_elf_is_avr_code_for_the_uno(built, tmp_path):
     elf, _ = built
     head = elf.read_bytes()[:20]
     assert head[:4] == b"\x7fELF" and head[4] == 1 and head[5] == 1  # 32-bit, little-endian
     assert struct.unpack_from("<H", head, 18)[0] == EM_AVR
     flash, ram = firmware._size(elf)
     assert 1000 < flash <= 32256 and ram <= 2048  # boards.txt: uno.upload.maximum_size / maximum_data_size
-    # the sketch's own functions and the core's Serial are in it
+    # the sketch's globals and the core's Serial and clock are in it (-flto inlines the sketch's functions)
     syms = subprocess.run(["avr-nm", "-C", str(elf)], capture_output=True, text=True, check=True).stdout
-    for name in ("setup", "loop", "readAxis(unsigned char)", "announce()", "Serial", "analogRead"):
-        assert re.search(rf"\b{re.escape(name)}", syms), name
+    for name in ("next_us", "Serial", "timer0_millis", "main"):
+        assert re.search(rf"\b{re.escape(name)}\b", syms), name
+    # and what it prints (the F() strings live in flash)
+    image = tmp_path / "flash.bin"
+    subprocess.run(["avr-objcopy", "-O", "binary", "-j", ".text", "-j", ".data", str(elf), str(image)], check=True)
+    flash_image = image.read_bytes()
+    for text in (b"# device: ", b"# adc_bits: ", b"# rate_hz: ", b"t_ms,x,y,z", b"adxl335_logger 1", b"ADXL335"):
+        assert text in flash_image, text
 
 
 def test_the_hex_is_the_elf_s_flash_image(built, tmp_path):

@@ -43,17 +43,19 @@ AVR_PACKAGES = ("gcc-avr", "avr-libc", "arduino-core-avr")
 SIMAVR_PACKAGES = ("simavr", "libsimavr-dev")
 SIMAVR_HEADER = Path("/usr/include/simavr/sim_avr.h")
 
-# platform.txt's flags (1.8.7) without -flto: gcc-avr 5.4's LTO plugin is not reliable with
-# Debian's binutils-avr; --gc-sections with -ffunction-sections gives the same footprint here.
-COMMON = ("-g", "-Os", "-Wall", "-ffunction-sections", "-fdata-sections", f"-mmcu={MCU}", f"-DF_CPU={F_CPU}",
+# platform.txt's recipes (1.8.7), with the IDE's default warning level (-w) for the core
+# and all warnings for the sketch
+COMMON = ("-g", "-Os", "-ffunction-sections", "-fdata-sections", "-flto", f"-mmcu={MCU}", f"-DF_CPU={F_CPU}",
           f"-DARDUINO={ARDUINO_VERSION}", f"-DARDUINO_{BOARD}", f"-DARDUINO_ARCH_{ARCH}")
-CFLAGS = ("-std=gnu11",)
+CFLAGS = ("-std=gnu11", "-fno-fat-lto-objects")
 CXXFLAGS = ("-std=gnu++11", "-fpermissive", "-fno-exceptions", "-fno-threadsafe-statics", "-Wno-error=narrowing",
             # WString.cpp (core 1.8.7) uses C's DECIMAL_DIG, which avr-libc's <float.h> does not define
             # for C++ with gcc-avr 5.4; the compiler's own value (9: AVR doubles are 32-bit floats)
             "-DDECIMAL_DIG=__DECIMAL_DIG__")
 ASFLAGS = ("-x", "assembler-with-cpp")
-LDFLAGS = ("-Os", "-g", "-Wl,--gc-sections", f"-mmcu={MCU}")
+CORE_WARNINGS = ("-w",)
+SKETCH_WARNINGS = ("-Wall", "-Wextra")
+LDFLAGS = ("-w", "-Os", "-g", "-flto", "-fuse-linker-plugin", "-Wl,--gc-sections", f"-mmcu={MCU}")
 
 
 def log(msg: str) -> None:
@@ -145,7 +147,7 @@ def _compile(src: Path, obj: Path) -> Path:
         cmd = ["avr-g++", "-c", *COMMON, *CXXFLAGS]
     else:  # .S
         cmd = ["avr-gcc", "-c", *COMMON, *ASFLAGS]
-    _run([*cmd, *_includes(), str(src), "-o", str(obj)])
+    _run([*cmd, *CORE_WARNINGS, *_includes(), str(src), "-o", str(obj)])
     return obj
 
 
@@ -196,7 +198,8 @@ def build_firmware(sketch: Path = SKETCH, out: Path = OUT, name: str | None = No
         cpp.write_text(text)
     obj = out / "sketch" / f"{name}.ino.cpp.o"
     obj.unlink(missing_ok=True)  # the .ino is #included: its time is not the .cpp's
-    _run(["avr-g++", "-c", *COMMON, *CXXFLAGS, *_includes(), f"-I{sketch.parent}", str(cpp), "-o", str(obj)])
+    _run(["avr-g++", "-c", *COMMON, *CXXFLAGS, *SKETCH_WARNINGS, *_includes(), f"-I{sketch.parent}", str(cpp),
+          "-o", str(obj)])
     elf = out / f"{name}.elf"
     _run(["avr-gcc", *LDFLAGS, "-o", str(elf), str(obj), str(core), f"-L{out}", "-lm"])
     hexfile = out / f"{name}.hex"
