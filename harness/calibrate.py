@@ -587,7 +587,7 @@ class Check:
 def verify(cal: Calibration, values: dict, adc: Optional[str] = None, duration: float = 5.0, rate: float = 100.0,
            seed: int = 1, native: bool = False) -> list[Check]:
     """Every position through the bench FMU chain with the calibrated Accelerometer; mean counts."""
-    from . import bench, orientations
+    from . import chain, orientations
 
     st = cal.settings
     axes = AXES[: st.channels]
@@ -598,7 +598,7 @@ def verify(cal: Calibration, values: dict, adc: Optional[str] = None, duration: 
     for n, p in enumerate(cal.positions):
         acc = {**values, "seed": int(seed) + n}
         g = {**grav, **dict(orientations.angles(p.orientation))}
-        out = bench.simulate(acc, g, {**adc_values, "seed": int(seed) + 1000 + n}, duration=duration, rate=rate,
+        out = chain.simulate(acc, g, {**adc_values, "seed": int(seed) + 1000 + n}, duration=duration, rate=rate,
                              native=native)
         sim = [float(np.mean(out[f"{a}_counts"])) for a in axes]
         logged = [p.mean_counts[AXES.index(a)] for a in axes]

@@ -533,16 +533,16 @@ class BenchStream:
 
 
 class _ChunkedBench:
-    """The bench of harness.bench, kept alive between chunks so that the simulated
+    """The bench of harness.chain, kept alive between chunks so that the simulated
     sensor (filter state, noise generators) goes on from one chunk to the next:
-    the same `bench.Chain` that `bench.simulate` runs, so the emulator streams the
+    the same `chain.Chain` that `chain.simulate` runs, so the emulator streams the
     samples `simulate` returns (tests/test_emulate.py checks sample for sample)."""
 
     def __init__(self, scenario) -> None:
-        from . import bench
+        from . import chain
 
         args = scenario.arguments()
-        self.chain = bench.Chain(
+        self.chain = chain.Chain(
             args["accelerometer"], args["gravity"], args["adc"], float(args["rate"]), native=bool(args.get("native"))
         )
         self._cols = [self.chain.names.index(c) for c in ("x_counts", "y_counts", "z_counts")]

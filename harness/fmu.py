@@ -199,6 +199,12 @@ class Instance:
         """A state from bytes; it does not carry a time, so the instance's clock stays."""
         return SavedState(self._call("fmi2DeSerializeFMUstate", self._slave.deSerializeFMUstate, bytes(data)), None)
 
+    def c_function(self, name: str):
+        """(ctypes function, component) of one FMI call, for a caller that times the FMU's own cost:
+        fmpy's wrapper (status check, call logging) adds about a microsecond a call.  The function
+        takes the component first, as in C: `fn(component, ...)`; its status is not checked."""
+        return self._slave._functions[name], self._slave.component  # fmpy keeps its ctypes functions here
+
     @property
     def raw(self) -> FMU2Slave:
         """fmpy's FMU2Slave, for calls this class does not wrap."""

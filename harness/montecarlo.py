@@ -3,7 +3,7 @@
 N device instances are drawn around an Accelerometer preset from the
 datasheet tolerances (`harness.tolerances`: which law per parameter, and
 why); each is simulated through the bench FMU chain (GravitySource ->
-Accelerometer -> ArduinoADC, `harness.bench.simulate`) as one Dask task, and
+Accelerometer -> ArduinoADC, `harness.chain.simulate`) as one Dask task, and
 reduced to its mean reading per axis, in g (the Accelerometer's a_out) and in
 ADC counts.  The spread of those means over the instances is the band a
 healthy device falls in: per-axis percentiles, a CSV of every instance and a
@@ -99,9 +99,9 @@ def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
 def simulate_instance(index: int, accelerometer: dict, gravity: dict, adc: dict, duration: float, rate: float,
                       native: bool = False) -> dict:
     """One bench run reduced to per-axis means (the Dask task; runs in a worker process)."""
-    from . import bench
+    from . import chain
 
-    out = bench.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native)
+    out = chain.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native)
     axes = AXES[: int(accelerometer.get("channels", 3))]
     return {
         "index": index,

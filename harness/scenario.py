@@ -4,7 +4,7 @@
 an accelerometer preset with the supply and seed set, a gravity preset turned
 to a named orientation, an ADC preset.  This module checks those choices
 (an unknown name is a UserError listing the known ones) and calls
-`harness.bench.simulate`.
+`harness.chain.simulate`.
 """
 from __future__ import annotations
 
@@ -124,7 +124,7 @@ class Scenario:
         orientation_angles(self.orientation)
 
     def arguments(self) -> dict:
-        """The keyword arguments of harness.bench.simulate."""
+        """The keyword arguments of harness.chain.simulate."""
         acc = {**load(self.accelerometer, "Accelerometer").values, **self.accelerometer_overrides,
                "supply_voltage": float(self.supply), "seed": int(self.seed)}
         grav = {**load(self.gravity, "GravitySource").values, **orientation_angles(self.orientation)}
@@ -137,13 +137,13 @@ class Scenario:
 def run(s: Scenario, progress: Optional[bool] = False) -> dict[str, np.ndarray]:
     """Check the scenario and run the bench: every series by name, time first.
     progress None: a bar (on stderr) only for runs of PROGRESS_STEPS or more."""
-    from . import bench
+    from . import chain
 
     s.check()
     if progress is None:
         progress = s.steps >= PROGRESS_STEPS
     try:
-        return bench.simulate(**s.arguments(), progress=progress)
+        return chain.simulate(**s.arguments(), progress=progress)
     except FileNotFoundError as e:  # an FMU not built yet (harness.fmu.fmu_path says which and how)
         raise UserError(str(e)) from None
 

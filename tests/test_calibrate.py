@@ -2,7 +2,7 @@
 the fit reports; the written .ssv reproduces the logs through the FMU chain; clear refusals.
 
 The logs are made the way the emulator makes its stream: the bench FMU chain
-(harness.bench.simulate: GravitySource -> Accelerometer -> ArduinoADC, noise
+(harness.chain.simulate: GravitySource -> Accelerometer -> ArduinoADC, noise
 on) written row by row with harness.logfile.Writer in the logger's format.
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ import re
 import numpy as np
 import pytest
 
-from harness import bench, calibrate, logfile, orientations, presets, scenario
+from harness import chain, calibrate, logfile, orientations, presets, scenario
 from harness.__main__ import main
 from harness.errors import UserError
 from harness.fmu import BUILD
@@ -50,7 +50,7 @@ def write_log(path, acc: dict, placements: list[str], gravity="Kyiv", metadata=N
     t0 = 0.0
     with logfile.Writer(path, meta, orientation_column=column) as w:
         for n, o in enumerate(placements):
-            out = bench.simulate({**acc, "seed": seed0 + n}, {**grav, **orientations.angles(o)},
+            out = chain.simulate({**acc, "seed": seed0 + n}, {**grav, **orientations.angles(o)},
                                  {**adc, "seed": seed0 + 500 + n}, duration=SECONDS, rate=RATE)
             for t, x, y, z in zip(out["time"], out["x_counts"], out["y_counts"], out["z_counts"]):
                 w.row(t0 + t, x, y, z, o if column else None)
@@ -125,7 +125,7 @@ def test_ssv_reproduces_logged_means_through_the_fmu_chain(session_log, tmp_path
     kinds = [False] + ([True] if (BUILD / "native" / "Accelerometer.fmu").exists() else [])
     for native in kinds:
         for n, (o, means) in enumerate(logged.items()):
-            sim = bench.simulate({**p.values, "seed": 77 + n}, {**grav, **orientations.angles(o)},
+            sim = chain.simulate({**p.values, "seed": 77 + n}, {**grav, **orientations.angles(o)},
                                  {**adc, "seed": 99 + n}, duration=5.0, rate=RATE, native=native)
             for i, a in enumerate("xyz"):
                 want = float(np.mean([m[i] for m in means]))

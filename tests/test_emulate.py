@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness import bench, emulate as em, logfile
+from harness import chain, emulate as em, logfile
 from harness.logfile import Problem
 from harness.scenario import Scenario
 
@@ -66,7 +66,7 @@ def test_bench_stream_is_bench_simulate_sample_for_sample(scen, chunk):
         got = np.array([stream.next() for _ in range(scen.steps)])
     finally:
         stream.close()
-    ref = bench.simulate(**scen.arguments())
+    ref = chain.simulate(**scen.arguments())
     assert np.array_equal(got, np.stack([ref[f"{a}_counts"] for a in "xyz"], axis=1))
     assert got[:, 2].std() > 0  # the noise goes on across the chunks, it is not one chunk repeated
 
@@ -147,7 +147,7 @@ def test_the_exact_bytes_of_the_sketch(tmp_path, emu):
     rows = [tuple(int(v) for v in t.split(",")) for t in text[7:]]
     # millis() at sample k of a 300 Hz schedule: floor(k * 1000 / 300)
     assert [r[0] for r in rows] == [math.floor(k * 1000 / 300) for k in range(40)]
-    ref = bench.simulate(**Scenario(orientation="y-up", supply=3.3, seed=3, rate=300.0, duration=40 / 300).arguments())
+    ref = chain.simulate(**Scenario(orientation="y-up", supply=3.3, seed=3, rate=300.0, duration=40 / 300).arguments())
     assert [r[1:] for r in rows] == list(zip(*(ref[f"{a}_counts"].tolist() for a in "xyz")))
     # the record says what was sent, line for line
     sent = e.sent()

@@ -6,7 +6,7 @@
 
 The bench is GravitySource (Kyiv) -> Accelerometer (ADXL335 typical) ->
 ArduinoADC (Arduino UNO), run in one process, one way after the other:
-  - harness chain: harness.bench.simulate, the three FMUs driven from Python
+  - harness chain: harness.chain.simulate, the three FMUs driven from Python
     through fmpy (what `python -m harness simulate` does), pythonfmu and native;
   - libcosim: the SSP (build/KyivBench.ssp, build/native/KyivBench.ssp) in
     libcosim, a C++ master, so no Python runs per step for the native FMUs
@@ -32,13 +32,13 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from harness import bench  # noqa: E402
+from harness import chain  # noqa: E402
 
 PRESETS = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO"}
 
 
 def _chain(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
-    return bench.simulate(PRESETS["accelerometer"], PRESETS["gravity"], PRESETS["adc"], duration, rate, native=native)
+    return chain.simulate(PRESETS["accelerometer"], PRESETS["gravity"], PRESETS["adc"], duration, rate, native=native)
 
 
 def _libcosim(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:

@@ -8,7 +8,7 @@ import pytest
 
 from fmu_src.accelerometer.definition import ACCELEROMETER
 from fmu_src.gravity.model import normal_gravity
-from harness import bench, orientations, presets
+from harness import chain, orientations, presets
 from harness.errors import UserError
 from harness.fmu import BUILD
 
@@ -18,7 +18,7 @@ COUNTS = tuple(f"{a}_counts" for a in AXES)
 ACCEL_DEFAULTS = {v.name: v.start for v in ACCELEROMETER.variables if v.causality != "output"}
 QUIET = {"noise_enabled": False}
 IDEAL_ADC = {**presets.load("ArduinoUNO").values, "noise_lsb": 0.0}
-STARTUP = 10  # samples of the SSP engines' start-up transient (Jacobi masters, see harness.bench)
+STARTUP = 10  # samples of the SSP engines' start-up transient (Jacobi masters, see harness.chain)
 
 
 def g_of(gravity_values: dict) -> float:
@@ -59,7 +59,7 @@ def mean_floor(mu: float, sigma: float) -> float:
 # -- the chain by hand ----------------------------------------------------------------
 def test_typical_z_up_in_kyiv_noise_off_is_the_hand_chain_sample_by_sample():
     kyiv = presets.load("Kyiv").values
-    r = bench.simulate({**presets.load("ADXL335_typical").values, **QUIET}, kyiv, IDEAL_ADC, duration=2.0, rate=100.0)
+    r = chain.simulate({**presets.load("ADXL335_typical").values, **QUIET}, kyiv, IDEAL_ADC, duration=2.0, rate=100.0)
     g = g_of(kyiv)
     volts = hand_volts(presets.load("ADXL335_typical").values, (0.0, 0.0, g), vs=3.0)
     assert r["g_local"] == pytest.approx(np.full(200, g), abs=1e-12)
@@ -74,7 +74,7 @@ def test_typical_z_up_in_kyiv_mean_counts_with_noise_are_the_hand_chain():
     """60 s at 100 Hz with the accelerometer's noise and the UNO preset's 0.5 LSB: the mean of
     floor(mu + noise) is E[floor(mu + sigma Z)] with both noises in sigma."""
     typical, kyiv, uno = (presets.load(n).values for n in ("ADXL335_typical", "Kyiv", "ArduinoUNO"))
-    r = bench.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", duration=60.0, rate=100.0)
+    r = chain.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", duration=60.0, rate=100.0)
     n = len(r["time"])
     assert n == 6000 and r["time"][1] == 0.01
     volts = hand_volts(typical, (0.0, 0.0, g_of(kyiv)), vs=3.0)
@@ -93,7 +93,7 @@ def test_each_accelerometer_preset_loads_and_runs_as_computed_by_hand(name, orie
     acc = presets.load(name).values
     kyiv = presets.load("Kyiv").values
     vs = acc.get("supply_voltage", 3.0)
-    r = bench.simulate({**acc, **QUIET}, {**kyiv, **orientations.angles(orientation)}, IDEAL_ADC, duration=0.5, rate=100.0)
+    r = chain.simulate({**acc, **QUIET}, {**kyiv, **orientations.angles(orientation)}, IDEAL_ADC, duration=0.5, rate=100.0)
     force = orientations.expected_force(orientation, g_of(kyiv))
     volts = hand_volts(acc, force, vs)
     for a, v, c in zip(AXES, volts, hand_counts(volts)):
@@ -103,7 +103,7 @@ def test_each_accelerometer_preset_loads_and_runs_as_computed_by_hand(name, orie
 
 def test_the_paper_preset_reads_what_eq3_gives_not_the_papers_summary():
     """PAPER.md: with eq. 3 and its table taken literally, X about 0.95 g and Z about 2.93 g."""
-    r = bench.simulate({"seed": 1, **presets.load("ADXL335_paper").values, **QUIET}, "Kyiv_paper", IDEAL_ADC, duration=0.2, rate=100.0)
+    r = chain.simulate({"seed": 1, **presets.load("ADXL335_paper").values, **QUIET}, "Kyiv_paper", IDEAL_ADC, duration=0.2, rate=100.0)
     assert np.mean(r["ax_out"]) == pytest.approx(0.95, abs=0.01)
     assert np.mean(r["az_out"]) == pytest.approx(2.93, abs=0.01)
 
@@ -111,7 +111,7 @@ def test_the_paper_preset_reads_what_eq3_gives_not_the_papers_summary():
 @pytest.mark.parametrize("gravity", presets.for_component("GravitySource"))
 @pytest.mark.parametrize("adc", presets.for_component("ArduinoADC"))
 def test_each_gravity_and_adc_preset_runs(gravity, adc):
-    r = bench.simulate("ADXL335_typical", gravity, adc, duration=1.0, rate=100.0)
+    r = chain.simulate("ADXL335_typical", gravity, adc, duration=1.0, rate=100.0)
     assert r["g_local"] == pytest.approx(np.full(100, g_of(presets.load(gravity).values)), abs=1e-12)
     bits = presets.load(adc).values["bits"]
     for c in COUNTS:
@@ -119,7 +119,7 @@ def test_each_gravity_and_adc_preset_runs(gravity, adc):
 
 
 def test_result_names_and_times():
-    r = bench.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", duration=0.25, rate=200.0)
+    r = chain.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", duration=0.25, rate=200.0)
     want = {"time", "ax", "ay", "az", "g_local", *(f"a{a}_out" for a in AXES), *(f"v{a}_out" for a in AXES), *COUNTS}
     assert set(r) == want
     assert len(r["time"]) == 50 and r["time"] == pytest.approx(np.arange(50) / 200.0)
@@ -127,9 +127,9 @@ def test_result_names_and_times():
 
 
 def test_progress_bar_and_explicit_accelerometer_fmu(capsys):
-    a = bench.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", 0.3, 100.0, progress=True)
+    a = chain.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", 0.3, 100.0, progress=True)
     assert "bench" in capsys.readouterr().err
-    b = bench.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", 0.3, 100.0, accelerometer_fmu=BUILD / "Accelerometer.fmu")
+    b = chain.simulate("ADXL335_typical", "Kyiv", "ArduinoUNO", 0.3, 100.0, accelerometer_fmu=BUILD / "Accelerometer.fmu")
     for k in a:
         assert (a[k] == b[k]).all(), k  # same seeds, same FMU: the same run
 
@@ -138,7 +138,7 @@ def test_native_fmus_when_built():
     if not all((BUILD / "native" / f"{f}.fmu").exists() for f in ("GravitySource", "Accelerometer", "ArduinoADC")):
         pytest.skip("build/native/ not built")
     args = ({**presets.load("ADXL335_typical").values, **QUIET}, "Kyiv", IDEAL_ADC, 0.5, 100.0)
-    nat, py = bench.simulate(*args, native=True), bench.simulate(*args)
+    nat, py = chain.simulate(*args, native=True), chain.simulate(*args)
     for c in COUNTS:
         assert (nat[c] == py[c]).all()
 
@@ -158,7 +158,7 @@ def test_native_fmus_when_built():
 def test_bad_arguments_are_user_errors(kwargs, why):
     args = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO", "duration": 0.1, "rate": 100.0, **kwargs}
     with pytest.raises(UserError) as e:
-        bench.simulate(**args)
+        chain.simulate(**args)
     assert why in str(e.value)
 
 
@@ -168,7 +168,7 @@ OFF = {"accelerometer": QUIET, "adc": {"noise_lsb": 0.0}}
 
 @pytest.fixture(scope="module")
 def quiet_runs():
-    return bench.run_ssp_fmpy(parameter_sets=OFF, stop_time=3.0), bench.run_ssp_libcosim(parameter_sets=OFF, stop_time=3.0)
+    return chain.run_ssp_fmpy(parameter_sets=OFF, stop_time=3.0), chain.run_ssp_libcosim(parameter_sets=OFF, stop_time=3.0)
 
 
 def test_engines_without_noise_give_identical_counts(quiet_runs):
@@ -201,8 +201,8 @@ def test_engines_apply_the_bindings_and_the_overrides(quiet_runs):
 
 
 def test_engines_with_noise_agree_on_mean_counts_over_60_s():
-    f = bench.run_ssp_fmpy(stop_time=60.0, step=0.01)
-    lc = bench.run_ssp_libcosim(stop_time=60.0, step=0.01)
+    f = chain.run_ssp_fmpy(stop_time=60.0, step=0.01)
+    lc = chain.run_ssp_libcosim(stop_time=60.0, step=0.01)
     for c in COUNTS:
         assert f[c].std() > 0.3  # the noise is on
         assert abs(f[c].mean() - lc[c].mean()) < 0.5, c
@@ -212,17 +212,17 @@ def test_engines_with_noise_agree_on_mean_counts_over_60_s():
 
 
 def test_engine_overrides_take_presets_and_refuse_unknown_components():
-    r = bench.run_ssp_libcosim(parameter_sets={"gravity": "Kyiv_paper", **OFF}, stop_time=0.2)
+    r = chain.run_ssp_libcosim(parameter_sets={"gravity": "Kyiv_paper", **OFF}, stop_time=0.2)
     assert abs(r["g_local"][-1] - 9.8106) < 1e-4
     with pytest.raises(UserError) as e:
-        bench.run_ssp_fmpy(parameter_sets={"sensor": {}}, stop_time=0.1)
+        chain.run_ssp_fmpy(parameter_sets={"sensor": {}}, stop_time=0.1)
     assert "no component 'sensor'" in str(e.value) and "accelerometer" in str(e.value)
     with pytest.raises(UserError) as e:
-        bench.run_ssp_libcosim(parameter_sets={"adc": {"bitz": 12}}, stop_time=0.1)
+        chain.run_ssp_libcosim(parameter_sets={"adc": {"bitz": 12}}, stop_time=0.1)
     assert "bitz" in str(e.value)
 
 
-@pytest.mark.parametrize("engine", [bench.run_ssp_fmpy, bench.run_ssp_libcosim])
+@pytest.mark.parametrize("engine", [chain.run_ssp_fmpy, chain.run_ssp_libcosim])
 def test_an_fmu_error_in_an_engine_is_a_user_error_with_the_fmus_message(engine):
     """libcosim would end the process (it throws in a worker thread): it runs in a child process."""
     with pytest.raises(UserError) as e:

@@ -311,7 +311,7 @@ def run_ssp_fmpy(
     values = bound_values(ssp_path)
     for name, v in _overrides(ssp_path, parameter_sets).items():
         values.setdefault(name, {}).update(v)
-    ps = ParameterSet(name="harness.bench")
+    ps = ParameterSet(name="harness.chain")
     for comp, vals in values.items():
         for k, v in vals.items():
             ps.parameters.append(Parameter(name=f"{comp}.{k}", value=v))  # typed: fmpy's Boolean test is value != 0
@@ -354,7 +354,7 @@ def run_ssp_libcosim(
         job = {"ssp": str(ssp_path), "overrides": overrides, "stop_time": stop_time, "step": step, "out": str(out)}
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
         proc = subprocess.run(
-            [sys.executable, "-c", "from harness.bench import _libcosim_child; _libcosim_child()"],
+            [sys.executable, "-c", "from harness.chain import _libcosim_child; _libcosim_child()"],
             input=json.dumps(job), capture_output=True, text=True, cwd=ROOT, env=env,
         )
         if proc.returncode != 0 or not out.exists():
