@@ -40,82 +40,25 @@ import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Optional, Sequence
-from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
 from fmu_src.accelerometer.definition import ACCELEROMETER
-from fmu_src.gravity.model import normal_gravity, specific_force
+from fmu_src.common.variables import AXES, G_N
+from fmu_src.gravity.definition import GRAVITY
+from fmu_src.gravity.model import normal_gravity
 
-from . import logfile, scenario
+from . import chain, logfile, orientations, presets, scenario
 from .errors import UserError
-
-G_N = 9.80665
-AXES = ("x", "y", "z")
+from .positions import REQUIRED, missing_orientations, positions_from_logs
+from .log_settings import (ADC_BITS, DEFAULT_PRESET, HEIGHT, LATITUDE, LOG_METADATA, SUPPLY, VREF, Sources, device_preset,
+                           metadata_number)
 COUPLING_NOTE = ("coupling c_ij = misalignment_ij + cross_axis_ij: both multiply the same input u_j, so only "
                  "their sum is identifiable; the .ssv carries it as cross_axis_ij with misalignment_ij = 0")
-# the six positions the fit needs: name -> (axis index, sign of the specific force on it)
-REQUIRED = {f"{a}-{w}": (AXES.index(a), 1.0 if w == "up" else -1.0) for a in AXES for w in ("up", "down")}
-ALIGNED_COS = math.cos(math.radians(10.0))  # a position counts as +-axis within 10 degrees
 MAGNITUDE_TOLERANCE = 0.3  # g: how far a static position's magnitude may be from local gravity
 SUPPLY_AGREEMENT_SIGMAS = 3.0  # the axes' implied supplies agree when every pair is within this many sigma
 STATIC_STD_G = 0.05  # g: a within-position scatter above this suggests the board moved
 VERIFY_TOLERANCE = 0.5  # counts
-MIN_DOF = 2
-
-
-# -- positions -----------------------------------------------------------------
-@dataclass
-class Position:
-    """One static placement: a contiguous run of rows of one orientation in one log."""
-
-    log: str
-    orientation: str
-    source: str  # "orientation column", "log metadata" or "option"
-    first_line: int
-    last_line: int
-    rows: int
-    duration_s: float
-    direction: list  # unit vector of the specific force in the sensor frame
-    mean_counts: list  # x, y, z
-    std_counts: list
-    residual_counts: list = field(default_factory=list)  # per present axis (filled by the fit)
-    magnitude_g: Optional[float] = None  # with the fitted zero-g levels and the nominal sensitivity
-
-
-def direction(name: str) -> tuple[float, float, float]:
-    """The unit specific-force vector of a named orientation, from the GravitySource's own equations."""
-    from . import orientations
-
-    a = dict(orientations.angles(name))
-    return specific_force(1.0, float(a.get("roll", 0.0)), float(a.get("pitch", 0.0)))
-
-
-def _runs(rows: list, skip_s: float) -> list[list]:
-    """Contiguous runs of one orientation (a second placement in the same orientation is its own run),
-    each without its first `skip_s` seconds."""
-    runs: list[list] = []
-    for r in rows:
-        if runs and runs[-1][-1].orientation == r.orientation:
-            runs[-1].append(r)
-        else:
-            runs.append([r])
-    if skip_s > 0:
-        runs = [[r for r in run if r.t_s - run[0].t_s >= skip_s] for run in runs]
-    return [run for run in runs if run]
-
-
-def _meta_number(log: logfile.Log, key: str, kind, lo: float, hi: float, what: str):
-    raw = log.metadata.get(key)
-    if raw is None:
-        return None
-    try:
-        value = kind(raw.split()[0])
-    except (ValueError, IndexError):
-        value = None
-    if value is None or not (lo <= value <= hi):
-        raise UserError(f"{log.path}: metadata {key} = {raw!r}; expected {what} in {lo:g}..{hi:g}")
-    return value
 
 
 @dataclass
@@ -134,54 +77,40 @@ class Settings:
     sources: dict
 
 
-def _agreed(logs: list, key: str, kind, lo, hi, what) -> tuple[Optional[float], Optional[str]]:
-    """The value every log's metadata gives for `key` (they must agree), and which log said it."""
+def _agreed(logs: list, key: str, kind, lo, hi, what) -> Optional[float]:
+    """The value every log's metadata gives for `key` (they must agree; None when none gives one)."""
     found = {}
     for log in logs:
-        v = _meta_number(log, key, kind, lo, hi, what)
+        v = metadata_number(log, key, kind, lo, hi, what)
         if v is not None:
             found[str(log.path)] = v
     values = set(found.values())
     if len(values) > 1:
         listing = ", ".join(f"{p}: {v}" for p, v in found.items())
         raise UserError(f"the logs disagree on {key} ({listing}); calibrate one setup at a time or pass --{key.replace('_', '-')}")
-    return (values.pop(), "log metadata") if values else (None, None)
+    return values.pop() if values else None
 
 
 def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=None, supply=None,
                  adc_bits=None, vref=None) -> Settings:
     """Each setting from the option, else the logs' metadata, else the default (Kyiv, 3 V, 10 bits, 5 V)."""
-    sources: dict[str, str] = {}
+    src = Sources()
+    sources = src.sources
     ranges = {"latitude": (-90.0, 90.0, "deg"), "height": (-11000.0, 100000.0, "m"), "supply": (1.0, 6.0, "V"),
               "adc_bits": (*logfile.ADC_BITS, "bits"), "vref": (0.1, 10.0, "V")}
 
     def pick(name, option, meta, default):
-        if option is not None:
-            lo, hi, unit = ranges.get(name, (None, None, ""))
-            if lo is not None and not (math.isfinite(option) and lo <= option <= hi):
-                raise UserError(f"--{name.replace('_', '-')} {option!r}: expected {lo:g}..{hi:g} {unit}")
-            sources[name] = "option"
-            return option
-        value, src = meta
-        if value is not None:
-            sources[name] = src
-            return value
-        sources[name] = "default"
-        return default
+        return src.pick(name, option, meta, default, valid=ranges.get(name))
 
-    known = scenario.names("Accelerometer")
     if preset is None:
         for log in logs:
             device = log.metadata.get("device", "").strip()
-            for cand in (f"{device}_typical", device):
-                if device and cand in known:
-                    preset = cand
-                    sources["preset"] = f"log metadata (device: {device})"
-                    break
+            preset = device_preset(device)
             if preset:
+                sources["preset"] = f"{LOG_METADATA} (device: {device})"
                 break
     if preset is None:
-        preset, sources["preset"] = "ADXL335_typical", "default"
+        preset, sources["preset"] = DEFAULT_PRESET, "default"
     else:
         sources.setdefault("preset", "option")
     scenario.load(preset, "Accelerometer")
@@ -190,68 +119,21 @@ def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=No
         g = log.metadata.get("gravity", "").strip()
         if g:
             grav_meta = g
-    gravity = pick("gravity", gravity, (grav_meta, "log metadata"), "Kyiv")
+    gravity = pick("gravity", gravity, grav_meta, "Kyiv")
     gvals = scenario.load(gravity, "GravitySource").values
-    from fmu_src.gravity.definition import GRAVITY
-
-    gdef = {v.name: v.start for v in GRAVITY.variables if v.causality == "parameter"}
-    gall = {**gdef, **gvals}
-    lat = pick("latitude", latitude, _agreed(logs, "latitude", float, -90.0, 90.0, "a latitude in degrees"),
-               float(gall["latitude"]))
-    h = pick("height", height, _agreed(logs, "height", float, -11000.0, 100000.0, "a height in metres"),
-             float(gall["height"]))
+    gall = {**GRAVITY.starts("parameter"), **gvals}
+    lat = pick("latitude", latitude, _agreed(logs, *LATITUDE), float(gall["latitude"]))
+    h = pick("height", height, _agreed(logs, *HEIGHT), float(gall["height"]))
     if sources["latitude"] == "default":
         sources["latitude"] = f"gravity preset {gravity}"
     if sources["height"] == "default":
         sources["height"] = f"gravity preset {gravity}"
     g_local = normal_gravity(lat, h, gall["gamma_equator"], gall["beta1"], gall["beta2"], gall["free_air_gradient"])
-    vs = pick("supply", supply, _agreed(logs, "supply", float, 1.0, 6.0, "a supply in volts"), 3.0)
-    bits = pick("adc_bits", adc_bits, _agreed(logs, "adc_bits", int, *logfile.ADC_BITS, "an integer number of bits"), 10)
-    vr = pick("vref", vref, _agreed(logs, "vref", float, 0.1, 10.0, "a reference in volts"), 5.0)
+    vs = pick("supply", supply, _agreed(logs, *SUPPLY), 3.0)
+    bits = pick("adc_bits", adc_bits, _agreed(logs, *ADC_BITS), 10)
+    vr = pick("vref", vref, _agreed(logs, *VREF), 5.0)
     channels = int(scenario.accelerometer_values(preset)["channels"])
     return Settings(preset, gravity, float(lat), float(h), float(g_local), float(vs), int(bits), float(vr), channels, sources)
-
-
-def positions_from_logs(logs: list, orientation: Optional[str] = None, skip_s: float = 0.0) -> list[Position]:
-    """Every static position in the logs: the orientation column's runs, else the metadata's
-    orientation for the whole log, else `orientation` (the option, which overrides both)."""
-    out: list[Position] = []
-    for log in logs:
-        if not log.rows:
-            listed = "; ".join(str(p) for p in log.problems[:5]) or "no data lines after the header"
-            raise UserError(f"{log.path}: no valid rows ({len(log.problems)} bad lines: {listed})")
-        if orientation is not None:
-            rows = [logfile.Row(r.line, r.t_s, r.x, r.y, r.z, orientation) for r in log.rows]
-            source = "option"
-        elif any(r.orientation is not None for r in log.rows):
-            rows, source = log.rows, "orientation column"
-        elif log.metadata.get("orientation"):
-            o = log.metadata["orientation"].strip()
-            rows = [logfile.Row(r.line, r.t_s, r.x, r.y, r.z, o) for r in log.rows]
-            source = "log metadata"
-        else:
-            raise UserError(f"{log.path}: no orientation: add an 'orientation' column or a '# orientation: NAME' "
-                            "metadata line (or pass --orientation for a one-position log)")
-        for run in _runs(rows, skip_s):
-            try:
-                d = direction(run[0].orientation)
-            except UserError as e:
-                raise UserError(f"{log.path}, line {run[0].line}: {e}") from None
-            c = np.array([[r.x, r.y, r.z] for r in run], dtype=float)
-            std = c.std(axis=0, ddof=1) if len(run) > 1 else np.zeros(3)
-            out.append(Position(str(log.path), run[0].orientation, source, run[0].line, run[-1].line, len(run),
-                                float(run[-1].t_s - run[0].t_s), [float(v) for v in d],
-                                [float(v) for v in c.mean(axis=0)], [float(v) for v in std]))
-    return out
-
-
-def missing_orientations(positions: Sequence[Position]) -> list[str]:
-    """Which of x-up, x-down, .., z-down (+-g along each axis) no position points along (within 10 degrees)."""
-    missing = []
-    for name, (i, sign) in REQUIRED.items():
-        if not any(sign * p.direction[i] >= ALIGNED_COS for p in positions):
-            missing.append(name)
-    return missing
 
 
 # -- the fit --------------------------------------------------------------------------
@@ -410,30 +292,16 @@ def fit(positions: list, st: Settings, magnitude_tolerance: float = MAGNITUDE_TO
 
 
 def student_t_quantile(coverage: float, dof: float) -> float:
-    """The t with P(|T| <= t) = coverage for Student's t with `dof` degrees of freedom (normal
-    for dof = inf).  P(|T| <= t) = (2 / B(dof/2, 1/2)) int_0^theta cos^(dof-1) phi dphi with
-    t = sqrt(dof) tan theta: a smooth integrand on [0, pi/2), Simpson's rule, then bisection.
-    Beyond 1000 degrees of freedom the normal's quantile (within 0.5 %)."""
-    if dof > 1000:
-        lo, hi = 0.0, 40.0
-        for _ in range(200):
-            mid = (lo + hi) / 2
-            lo, hi = (mid, hi) if math.erf(mid / math.sqrt(2.0)) < coverage else (lo, mid)
-        return (lo + hi) / 2
-    nu = float(dof)
-    norm = 2.0 * math.exp(math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2) - 0.5 * math.log(math.pi))
+    """The t with P(|T| <= t) = coverage for Student's t with `dof` degrees of freedom (the
+    normal's quantile for dof = inf), from scipy.stats."""
+    # scipy.stats takes about 1 s to import: only a calibration with a supply check needs it,
+    # while every `python -m harness` imports this module to build the calibrate verb's parser
+    from scipy import stats
 
-    def covered(theta: float) -> float:
-        n = 400 * max(1, math.ceil(math.sqrt(nu) / 5))  # the integrand's peak is 1/sqrt(dof) wide
-        h = theta / n
-        f = [math.cos(k * h) ** (nu - 1) for k in range(n + 1)]
-        return norm * h / 3 * (f[0] + f[-1] + 4 * sum(f[1:-1:2]) + 2 * sum(f[2:-1:2]))
-
-    lo, hi = 0.0, math.pi / 2
-    for _ in range(60):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if covered(mid) < coverage else (lo, mid)
-    return math.sqrt(nu) * math.tan((lo + hi) / 2)
+    q = (1.0 + float(coverage)) / 2.0
+    if math.isinf(dof):
+        return float(stats.norm.ppf(q))
+    return float(stats.t.ppf(q, float(dof)))
 
 
 def supply_disagreement(per_axis: dict, dof: Optional[dict] = None) -> Optional[tuple]:
@@ -493,39 +361,6 @@ def _check_ranges(values: dict) -> None:
                             "the logs do not describe a working device (check the orientation labels)")
 
 
-def _fmt(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    return repr(float(v))
-
-
-def render_ssv(name: str, values: dict, sources: dict, description: str, header: str) -> str:
-    """An SSP 1.0 ParameterSet in the layout of ssp/parameters/*.ssv (a source comment per parameter)."""
-    types = {v.name: v.type for v in ACCELEROMETER.variables}
-    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             "<!-- " + header.replace("--", "- -") + " -->",
-             '<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"',
-             '                  xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"',
-             f'                  version="1.0" name={quoteattr(name)}',
-             f"                  description={quoteattr(description)}>",
-             "  <ssv:Parameters>"]
-    for pname, v in values.items():
-        if pname not in types:
-            continue
-        src = sources.get(pname)
-        if src:
-            lines.append(f"    <!-- {escape(src).replace('--', '- -')} -->")
-        lines.append(f'    <ssv:Parameter name={quoteattr(pname)}><ssv:{types[pname]} value="{_fmt(v)}"/></ssv:Parameter>')
-    lines += ["  </ssv:Parameters>",
-              "  <ssv:Annotations>",
-              '    <ssc:Annotation type="adxl-fmu.preset"><Preset component="Accelerometer"/></ssc:Annotation>',
-              "  </ssv:Annotations>",
-              "</ssv:ParameterSet>", ""]
-    return "\n".join(lines)
-
-
 def write_ssv(cal: Calibration, path: Path, logs: Sequence[str]) -> dict:
     """Write the calibrated parameter set to `path`; returns its values."""
     path = Path(path)
@@ -554,20 +389,13 @@ def write_ssv(cal: Calibration, path: Path, logs: Sequence[str]) -> dict:
               f"{len(cal.positions)} static positions in {names}; gravity {st.g_local:.6f} m/s^2 (latitude "
               f"{st.latitude:g} deg, height {st.height:g} m), ADC {st.adc_bits} bits, vref {st.vref:g} V, supply "
               f"{st.supply:g} V. {COUPLING_NOTE}.")
-    text = render_ssv(name, values, sources, f"calibrated device ({len(cal.positions)} positions, base {st.preset})", header)
+    text = presets.render_ssv(name, values, sources, f"calibrated device ({len(cal.positions)} positions, base {st.preset})", header)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")
     except OSError as e:
         raise UserError(f"{path}: cannot write the parameter set: {e.strerror or e}") from None
     return values
-
-
-def read_ssv(path: Path) -> dict:
-    """The values of a written parameter set, read back with the project's one .ssv reader."""
-    from . import presets
-
-    return dict(presets.parse(Path(path).read_bytes(), str(path)).values)
 
 
 # -- re-simulation ----------------------------------------------------------------------
@@ -587,8 +415,6 @@ class Check:
 def verify(cal: Calibration, values: dict, adc: Optional[str] = None, duration: float = 5.0, rate: float = 100.0,
            seed: int = 1, native: bool = False) -> list[Check]:
     """Every position through the bench FMU chain with the calibrated Accelerometer; mean counts."""
-    from . import chain, orientations
-
     st = cal.settings
     axes = AXES[: st.channels]
     adc_name = adc or scenario.default_adc()

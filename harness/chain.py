@@ -42,6 +42,9 @@ from pathlib import Path
 from typing import Mapping, Optional, Union
 
 import numpy as np
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import Parameter, ParameterSet
+from tqdm import tqdm
 
 from . import presets, ssp_pack
 from .errors import UserError
@@ -186,8 +189,6 @@ class Chain:
         rows = []
         bar = None
         if progress:
-            from tqdm import tqdm
-
             bar = tqdm(total=n, unit="sample", desc="bench")
         h = self.h
         try:
@@ -303,9 +304,6 @@ def run_ssp_fmpy(
     fmpy reads parameter bindings but does not apply them, so they are passed
     as its `parameter_set`.  Samples at t = h .. N h (see the module doc).
     """
-    from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import Parameter, ParameterSet
-
     ssp_path = Path(ssp_path)
     n = _steps(stop_time, 1.0 / step)
     values = bound_values(ssp_path)
@@ -377,6 +375,8 @@ def _libcosim_child() -> None:
 
 
 def _libcosim_here(ssp_path: Path, overrides: dict, stop_time: float, step: float) -> dict[str, np.ndarray]:
+    # libcosim is loaded only here, in the child process of run_ssp_libcosim: it throws in its own
+    # worker threads on an FMU error, which must not end the harness's process
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level

@@ -45,7 +45,9 @@ from typing import Optional, TextIO
 
 import numpy as np
 
+from . import chain
 from .errors import UserError
+from .scenario import adc_settings
 
 # The sketch's announcement and defaults (firmware/adxl335_logger/adxl335_logger.ino;
 # tests/test_emulate.py checks that these agree with the sketch's source).
@@ -504,9 +506,7 @@ class BenchStream:
     def __init__(self, scenario, chunk: int = 1000) -> None:
         self.scenario = scenario
         self.rate = float(scenario.rate)
-        from . import scenario as sc
-
-        bits, vref = sc.adc_settings(scenario)
+        bits, vref = adc_settings(scenario)
         self.adc_bits, self.vref, self.adc_max = bits, vref, 2 ** bits - 1
         self.chunk = chunk
         self._buf = np.zeros((0, 3), dtype=np.int64)
@@ -539,8 +539,6 @@ class _ChunkedBench:
     samples `simulate` returns (tests/test_emulate.py checks sample for sample)."""
 
     def __init__(self, scenario) -> None:
-        from . import chain
-
         args = scenario.arguments()
         self.chain = chain.Chain(
             args["accelerometer"], args["gravity"], args["adc"], float(args["rate"]), native=bool(args.get("native"))

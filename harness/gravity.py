@@ -12,7 +12,7 @@ from fmu_src.gravity.definition import GRAVITY
 from fmu_src.gravity.model import normal_gravity as _normal_gravity
 
 CONSTANTS = ("gamma_equator", "beta1", "beta2", "free_air_gradient")
-DEFAULTS = {v.name: v.start for v in GRAVITY.variables if v.causality == "parameter"}
+DEFAULTS = GRAVITY.starts("parameter")
 
 
 def normal_gravity(latitude: float, height: float = 0.0, **constants: float) -> float:

@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, TextIO, Union
 
+import numpy as np
+
 from fmu_src.adc.definition import ADC
 
 from .errors import UserError
@@ -120,8 +122,6 @@ class Log:
 
     def arrays(self):
         """(t_s, x, y, z) as numpy arrays (float, int, int, int)."""
-        import numpy as np
-
         t = np.array([r.t_s for r in self.rows], dtype=float)
         return (t,) + tuple(np.array([getattr(r, a) for r in self.rows], dtype=np.int64) for a in "xyz")
 

@@ -24,8 +24,8 @@ workers need this repository on their PYTHONPATH and the FMUs built).
 """
 from __future__ import annotations
 
-import atexit
 import csv
+import json
 import logging
 import math
 import sys
@@ -37,15 +37,38 @@ from pathlib import Path
 from typing import Iterator, Optional
 
 import numpy as np
+from tqdm import tqdm
 
-from . import tolerances
+from fmu_src.accelerometer.definition import ACCELEROMETER
+from fmu_src.common.variables import AXES
+from fmu_src.models import MODELS
+
+from . import chain, tolerances
 from .errors import UserError
+from .fmu import fmu_path
 
-AXES = ("x", "y", "z")
 PERCENTILES = (0.5, 2.5, 50.0, 97.5, 99.5)
-BAND_PERCENTILES = (0.5, 99.5)  # the compare band: 99 % of the instances
 MAX_INSTANCES = 1_000_000
 MAX_SEED = 2**31 - 1  # the FMUs' seed range
+MAX_WORKERS = 256
+
+
+@dataclass
+class MonteCarloSettings:
+    """How `compare --band montecarlo` runs its campaign (compare's --mc-* options)."""
+
+    n: int = 200  # device instances
+    seed: Optional[int] = None  # None: the comparison's seed
+    workers: int = 2  # LocalCluster worker processes
+    scheduler: Optional[str] = None  # an existing Dask scheduler instead
+
+    def check(self) -> None:
+        if not 1 <= int(self.n) <= MAX_INSTANCES:
+            raise UserError(f"--mc-n {self.n}: expected 1..{MAX_INSTANCES} instances")
+        if not 1 <= int(self.workers) <= MAX_WORKERS:
+            raise UserError(f"--mc-workers {self.workers}: expected 1..{MAX_WORKERS} worker processes")
+        if self.seed is not None and not 0 <= int(self.seed) <= MAX_SEED:
+            raise UserError(f"seed {self.seed}: expected an integer 0..{MAX_SEED}")
 
 
 # -- the instances -------------------------------------------------------------------
@@ -81,9 +104,7 @@ def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
     family = tolerances.family_of(setup.preset)
     # the tolerances move parameters a preset may leave at the FMU's defaults
     # (ADXL335_paper sets no `channels`): draw around the whole parameter set
-    from fmu_src.accelerometer.definition import ACCELEROMETER
-
-    base = {v.name: v.start for v in ACCELEROMETER.variables if v.causality == "parameter"}
+    base = ACCELEROMETER.starts("parameter")
     base.update(setup.accelerometer)
     out = []
     for i in range(n):
@@ -99,8 +120,6 @@ def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
 def simulate_instance(index: int, accelerometer: dict, gravity: dict, adc: dict, duration: float, rate: float,
                       native: bool = False) -> dict:
     """One bench run reduced to per-axis means (the Dask task; runs in a worker process)."""
-    from . import chain
-
     out = chain.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native)
     axes = AXES[: int(accelerometer.get("channels", 3))]
     return {
@@ -128,8 +147,8 @@ def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
         finally:
             c.close()
         return
-    if not 1 <= int(workers) <= 256:
-        raise UserError(f"--workers {workers}: expected 1..256 worker processes")
+    if not 1 <= int(workers) <= MAX_WORKERS:
+        raise UserError(f"--workers {workers}: expected 1..{MAX_WORKERS} worker processes")
     try:
         cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0)
@@ -146,8 +165,7 @@ def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
 
 def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label: str = "instances") -> list[dict]:
     """Submit (index, accelerometer, adc) tasks; results in index order whatever order they finish."""
-    from dask.distributed import as_completed
-    from tqdm import tqdm
+    from dask.distributed import as_completed  # dask: 0.4 s to import, see write_histogram
 
     token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler may hold other campaigns' tasks
     futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, setup.native,
@@ -202,11 +220,9 @@ def _check(n: int, seed: int, setup: Setup) -> None:
         raise UserError(f"--rate {setup.rate!r}: expected 0 < rate <= 1e6 Hz")
     if round(setup.duration * setup.rate) < 1:
         raise UserError(f"--duration {setup.duration} s at {setup.rate} Hz is less than one step")
-    from .fmu import fmu_path
-
-    for ident in ("GravitySource", "Accelerometer", "ArduinoADC"):  # before any worker starts
+    for model in MODELS:  # before any worker starts
         try:
-            fmu_path(ident, setup.native)
+            fmu_path(model.identifier, setup.native)
         except FileNotFoundError as e:
             raise UserError(f"{'--native: ' if setup.native else ''}{e}") from None
 
@@ -274,9 +290,11 @@ def write_csv(cam: Campaign, path: Path) -> Path:
 
 def write_histogram(cam: Campaign, path: Path) -> Path:
     """histogram.png: per axis, the instances' mean readings (g), the percentiles and the preset."""
-    from . import plots  # sets the Agg backend
+    # matplotlib (0.6 s to import) and dask (0.4 s) are imported where they are used: every
+    # `python -m harness` imports every verb's module to build its parser, and most verbs need neither
+    from . import plots  # matplotlib with the Agg backend
 
-    import matplotlib.pyplot as plt
+    plt = plots.plt
 
     axes = list(cam.typical["g"])
     fig, panels = plt.subplots(1, len(axes), figsize=(4.2 * len(axes), 3.6), squeeze=False)
@@ -315,75 +333,9 @@ def make_out_dir(out: Path) -> Path:
 
 def write_outputs(cam: Campaign, out: Path) -> dict:
     out = make_out_dir(out)
-    import json
-
     files = {"instances": str(write_csv(cam, out / "instances.csv")),
              "histogram": str(write_histogram(cam, out / "histogram.png")),
              "summary": str(out / "summary.json")}
     cam.files = files
     (out / "summary.json").write_text(json.dumps(cam.as_dict(), indent=1) + "\n", encoding="utf-8")
     return files
-
-
-# -- the compare band ------------------------------------------------------------------------
-BAND = {"n": 200, "seed": None, "workers": 2, "scheduler": None}  # seed None: the comparison's seed
-_band_client = None
-
-
-def configure_band(n: Optional[int] = None, seed: Optional[int] = None, workers: Optional[int] = None,
-                   scheduler: Optional[str] = None) -> None:
-    """Settings of `compare --band montecarlo` (None keeps the default; compare's --mc-* options)."""
-    if n is not None and not 1 <= int(n) <= MAX_INSTANCES:
-        raise UserError(f"--mc-n {n}: expected 1..{MAX_INSTANCES} instances")
-    if workers is not None and not 1 <= int(workers) <= 256:
-        raise UserError(f"--mc-workers {workers}: expected 1..256 worker processes")
-    if seed is not None and not 0 <= int(seed) <= MAX_SEED:
-        raise UserError(f"seed {seed}: expected an integer 0..{MAX_SEED}")
-    for k, v in (("n", n), ("seed", seed), ("workers", workers), ("scheduler", scheduler)):
-        if v is not None:
-            BAND[k] = v
-
-
-def _shared_client():
-    """One cluster for every orientation of a comparison (started once, closed at exit)."""
-    global _band_client
-    if _band_client is None:
-        cm = client(int(BAND["workers"]), BAND["scheduler"])
-        _band_client = (cm, cm.__enter__())
-        atexit.register(close_band_client)
-    return _band_client[1]
-
-
-def close_band_client() -> None:
-    """Close the cluster `compare --band montecarlo` started (also done at exit)."""
-    global _band_client
-    if _band_client is not None:
-        cm, _ = _band_client
-        _band_client = None
-        try:
-            cm.__exit__(None, None, None)
-        except Exception:
-            pass
-
-
-def compare_band(ctx):
-    """`compare --band montecarlo`: the 0.5..99.5 percentiles of the instances' mean counts,
-    simulated for the log's orientation, supply and ADC."""
-    from . import scenario
-    from .compare import Band
-
-    s = ctx.scenario
-    args = s.arguments()
-    setup = Setup(s.accelerometer, args["accelerometer"], args["gravity"], args["adc"], s.duration, s.rate, s.native,
-                  {"gravity": s.gravity, "orientation": s.orientation, "adc": s.adc or scenario.default_adc()})
-    seed = int(BAND["seed"] if BAND["seed"] is not None else s.seed)
-    cam = campaign(setup, int(BAND["n"]), seed, progress=sys.stderr.isatty(), c=_shared_client())
-    i_lo, i_hi = cam.levels.index(BAND_PERCENTILES[0]), cam.levels.index(BAND_PERCENTILES[1])
-    lo = {a: cam.percentiles["counts"][a][i_lo] for a in ctx.axes}
-    hi = {a: cam.percentiles["counts"][a][i_hi] for a in ctx.axes}
-    members = {f"p{level:g}": {a: cam.percentiles["counts"][a][k] for a in ctx.axes} for k, level in enumerate(cam.levels)}
-    members[f"{s.accelerometer} (typical)"] = {a: cam.typical["counts"][a] for a in ctx.axes}
-    return Band("montecarlo",
-                f"Monte Carlo over the datasheet tolerances: {cam.n} instances of {s.accelerometer} (seed {seed}), "
-                f"{BAND_PERCENTILES[0]:g}..{BAND_PERCENTILES[1]:g} percentiles of the mean counts at the log's "
-                "orientation and supply", lo, hi, members)

@@ -1,4 +1,4 @@
-"""Output paths the user names (`--out DIR`): checked and created with a clean error.
+"""Output paths the user names (`--out DIR`), and the series CSV every simulation writes.
 
 An output directory that cannot be made (/proc/x, a path under a file, no
 permission) is bad input, exit code 3, with a message naming the option and
@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+
+import numpy as np
 
 from .errors import UserError
 
@@ -28,3 +30,12 @@ def prepare_dir(path, option: str = "--out") -> Path:
     if not os.access(out, os.W_OK | os.X_OK):
         raise UserError(f"{option} {out}: the directory is not writable")
     return out
+
+
+def write_series(path: Path, series: dict) -> None:
+    """Time first, then every output, one row per communication point."""
+    names = ["time"] + [k for k in series if k != "time"]
+    data = np.column_stack([np.asarray(series[k], dtype=float) for k in names])
+    ints = {i for i, k in enumerate(names) if np.issubdtype(np.asarray(series[k]).dtype, np.integer)}
+    fmt = ["%d" if i in ints else "%.10g" for i in range(len(names))]
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt=fmt)

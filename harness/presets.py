@@ -11,8 +11,10 @@ annotation names the FMU it is for:
 
 Values are in the units of the FMU's variables.  `names()` lists the presets,
 `load(name)` reads one; `parse(data, origin)` reads any .ssv text (the SSP
-runners use it for the files inside an .ssp).  `python -m harness.presets`
-rewrites docs/presets.md, the table of every preset number with its source.
+runners use it for the files inside an .ssp) and `read_values(path)` any .ssv file;
+`render_ssv` writes one in the same layout (calibrate's output).
+`python -m harness.presets` rewrites docs/presets.md, the table of every preset
+number with its source.
 """
 from __future__ import annotations
 
@@ -22,6 +24,9 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Union
+from xml.sax.saxutils import escape, quoteattr
+
+from fmu_src.models import BY_IDENTIFIER, MODELS
 
 from .errors import UserError
 
@@ -32,7 +37,8 @@ DOCS = ROOT / "docs" / "presets.md"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 ANNOTATION_TYPE = "adxl-fmu.preset"
-COMPONENTS = ("Accelerometer", "GravitySource", "ArduinoADC")
+# the FMUs a preset may be for, the product first (the order of names()), then the bench's chain
+COMPONENTS = tuple(m.identifier for m in sorted(MODELS, key=lambda m: m.role != "accelerometer"))
 
 Value = Union[float, int, bool]
 
@@ -180,11 +186,7 @@ def _fmt(v: Value) -> str:
 
 def render_docs() -> str:
     """docs/presets.md: every preset number with its unit and source."""
-    from fmu_src.accelerometer.definition import ACCELEROMETER
-    from fmu_src.adc.definition import ADC
-    from fmu_src.gravity.definition import GRAVITY
-
-    defs = {d.name: d for d in (ACCELEROMETER, GRAVITY, ADC)}
+    defs = {m.identifier: m.definition for m in MODELS}
     out = [
         "# Presets",
         "",
@@ -216,6 +218,47 @@ def write_docs() -> Path:
     DOCS.parent.mkdir(exist_ok=True)
     DOCS.write_text(render_docs())
     return DOCS
+
+
+# -- writing an .ssv ---------------------------------------------------------------
+def _ssv_value(v: Value) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    return repr(float(v))
+
+
+def render_ssv(name: str, values: dict, sources: dict, description: str, header: str,
+               component: str = "Accelerometer") -> str:
+    """An SSP 1.0 ParameterSet in the layout of ssp/parameters/*.ssv (a source comment per
+    parameter) for `component`'s FMU; values that are not its variables are left out."""
+    types = {v.name: v.type for v in BY_IDENTIFIER[component].definition.variables}
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             "<!-- " + header.replace("--", "- -") + " -->",
+             f'<ssv:ParameterSet xmlns:ssv="{SSV}"',
+             f'                  xmlns:ssc="{SSC}"',
+             f'                  version="1.0" name={quoteattr(name)}',
+             f"                  description={quoteattr(description)}>",
+             "  <ssv:Parameters>"]
+    for pname, v in values.items():
+        if pname not in types:
+            continue
+        src = sources.get(pname)
+        if src:
+            lines.append(f"    <!-- {escape(src).replace('--', '- -')} -->")
+        lines.append(f'    <ssv:Parameter name={quoteattr(pname)}><ssv:{types[pname]} value="{_ssv_value(v)}"/></ssv:Parameter>')
+    lines += ["  </ssv:Parameters>",
+              "  <ssv:Annotations>",
+              f'    <ssc:Annotation type="{ANNOTATION_TYPE}"><Preset component={quoteattr(component)}/></ssc:Annotation>',
+              "  </ssv:Annotations>",
+              "</ssv:ParameterSet>", ""]
+    return "\n".join(lines)
+
+
+def read_values(path: Union[str, Path]) -> dict:
+    """The values of any .ssv file (e.g. one calibrate wrote), read with this module's one reader."""
+    return dict(parse(Path(path).read_bytes(), str(path)).values)
 
 
 if __name__ == "__main__":

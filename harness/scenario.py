@@ -16,27 +16,22 @@ import numpy as np
 
 from fmu_src.accelerometer.definition import ACCELEROMETER
 from fmu_src.adc.definition import ADC
+from fmu_src.common.variables import AXES
+
+from . import chain, orientations, presets
 from .errors import UserError
 
-ACCEL_DEFAULTS = {v.name: v.start for v in ACCELEROMETER.variables if v.causality == "parameter"}
-ADC_DEFAULTS = {v.name: v.start for v in ADC.variables if v.causality == "parameter"}
-AXES = ("x", "y", "z")
+ACCEL_DEFAULTS = ACCELEROMETER.starts("parameter")
+ADC_DEFAULTS = ADC.starts("parameter")
 MAX_STEPS = 10_000_000  # about ten minutes of bench at ~60 us a step
 PROGRESS_STEPS = 40_000  # a progress bar from here on: a few seconds of bench
 
 
-def _presets():
-    from . import presets
-
-    return presets
-
-
 def load(name: str, component: str):
     """A preset that must belong to `component` (Accelerometer, GravitySource, ArduinoADC)."""
-    pm = _presets()
-    if name not in pm.names():
-        raise UserError(f"unknown {component} preset {name!r}; known: {', '.join(names(component))} (files in {pm.PRESET_DIR})")
-    p = pm.load(name)
+    if name not in presets.names():
+        raise UserError(f"unknown {component} preset {name!r}; known: {', '.join(names(component))} (files in {presets.PRESET_DIR})")
+    p = presets.load(name)
     if p.component != component:
         raise UserError(f"preset {name!r} is for the {p.component}; expected {_an(component)} {component} preset: "
                         f"{', '.join(names(component))}")
@@ -54,7 +49,7 @@ def channels(name: str) -> tuple:
 
 def names(component: str) -> list[str]:
     """The presets of one component, in the presets module's order."""
-    return _presets().for_component(component)
+    return presets.for_component(component)
 
 
 def default_adc() -> str:
@@ -72,14 +67,10 @@ def accelerometer_values(name: str) -> dict:
 
 def orientation_angles(name: str) -> dict:
     """roll, pitch, yaw (deg) of a named orientation (UserError listing the known ones)."""
-    from . import orientations
-
     return dict(orientations.angles(name))
 
 
 def orientation_names() -> list[str]:
-    from . import orientations
-
     return list(orientations.NAMES)
 
 
@@ -137,8 +128,6 @@ class Scenario:
 def run(s: Scenario, progress: Optional[bool] = False) -> dict[str, np.ndarray]:
     """Check the scenario and run the bench: every series by name, time first.
     progress None: a bar (on stderr) only for runs of PROGRESS_STEPS or more."""
-    from . import chain
-
     s.check()
     if progress is None:
         progress = s.steps >= PROGRESS_STEPS

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import serial
+from serial.tools import list_ports
 
 from . import logfile
 from .errors import UserError
@@ -130,30 +131,7 @@ class Summary:
 
 
 def available_ports() -> list[str]:
-    from serial.tools import list_ports
-
     return sorted(p.device for p in list_ports.comports())
-
-
-def device_preset(device: str) -> Optional[str]:
-    """The Accelerometer preset a log's `device` names, as compare reads it (the name
-    itself or NAME_typical, e.g. ADXL335 -> ADXL335_typical); None for any other text."""
-    from .scenario import names
-
-    known = names("Accelerometer")
-    device = device.strip()
-    for cand in (f"{device}_typical", device):
-        if device and cand in known:
-            return cand
-    return None
-
-
-def known_devices() -> list[str]:
-    """The device names that name a preset: each preset and each NAME of a NAME_typical."""
-    from .scenario import names
-
-    known = names("Accelerometer")
-    return [n[: -len("_typical")] for n in known if n.endswith("_typical")] + known
 
 
 def _metadata_order(keys) -> list[str]:

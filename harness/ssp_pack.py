@@ -18,6 +18,9 @@ import zipfile
 from pathlib import Path
 from typing import Mapping, Union
 
+from fmpy import read_model_description
+from fmpy.ssp.ssd import read_ssd
+
 ROOT = Path(__file__).resolve().parent.parent
 SSD = ROOT / "ssp" / "SystemStructure.ssd"
 PARAMETERS = ROOT / "ssp" / "parameters"
@@ -79,9 +82,6 @@ def pack_ssp(fmus: Union[Path, str, Mapping[str, Path]], out: Path, ssd: Path = 
 
 def validate_ssp(path: Path) -> None:
     """Schema-validate the SSD and its .ssv files (fmpy's read_ssd) and check the references."""
-    from fmpy import read_model_description
-    from fmpy.ssp.ssd import read_ssd
-
     path = Path(path)
     try:
         read_ssd(str(path), validate=True)

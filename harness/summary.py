@@ -7,7 +7,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-AXES = ("x", "y", "z")
+from fmu_src.common.variables import AXES
+
 
 
 @dataclass(frozen=True)

@@ -35,13 +35,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
+from fmu_src.common.variables import AXES
+
 from .errors import UserError
 
-AXES = ("x", "y", "z")
 PAIRS = tuple((i, j) for i in AXES for j in AXES if i != j)
 DEG = math.pi / 180.0
 
@@ -292,8 +294,6 @@ DOCS_END = "<!-- end of the tolerances table -->"
 
 def update_docs(path=None) -> str:
     """Rewrite the table between the markers in docs/calibration.md; returns the path."""
-    from pathlib import Path
-
     path = Path(path or Path(__file__).resolve().parent.parent / "docs" / "calibration.md")
     text = path.read_text(encoding="utf-8")
     head, rest = text.split(DOCS_BEGIN, 1)

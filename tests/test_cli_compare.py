@@ -234,11 +234,11 @@ def force(orientation: str) -> tuple:
 
 @pytest.mark.parametrize("orientation", ["x-down", "z-up", "y-up"])
 def test_the_corner_band_spans_every_combination_of_the_datasheet_corners(orientation):
-    from harness import compare
+    from harness import bands
     from harness.scenario import Scenario
 
     s = Scenario(orientation=orientation, supply=3.0, duration=1.0)
-    band = compare.corner_band(compare.BandContext(s, ("x", "y", "z"), "ADXL335"))
+    band = bands.corner_band(bands.BandContext(s, ("x", "y", "z"), "ADXL335"))
     for a in "xyz":
         lo, hi = static_count_range(a, force(orientation))
         assert band.lo[a] == pytest.approx(lo, abs=1e-6) and band.hi[a] == pytest.approx(hi, abs=1e-6), a
@@ -254,11 +254,11 @@ def test_the_band_edges_are_what_the_fmu_chain_puts_out_for_those_corners():
     """The extreme corner combinations simulated through GravitySource -> Accelerometer ->
     ArduinoADC with the noise off (accelerometer and ADC): the FMU's voltage is the band's,
     and the ADC's count is floor(V 2^10/5), the band edge + 1/2 rounded down."""
-    from harness import compare, scenario
+    from harness import bands, scenario
     from harness.scenario import Scenario
 
     s = Scenario(orientation="x-down", supply=3.0, duration=0.05)
-    band = compare.corner_band(compare.BandContext(s, ("x", "y", "z"), "ADXL335"))
+    band = bands.corner_band(bands.BandContext(s, ("x", "y", "z"), "ADXL335"))
     for a in "xy":
         for edge in ("lo", "hi"):
             combo = band.extremes[a][edge]
@@ -405,16 +405,16 @@ def test_the_quantisation_of_a_mean_falls_as_one_over_sqrt_n_only_when_dithered(
 
 def test_the_supply_uncertainty_adds_scatter_and_quantisation_per_axis():
     """Same means, two quantisation terms: each axis's contribution scales with sqrt(sem^2 + q^2)."""
-    from harness import compare
+    from harness import supply
 
     means, sems = [328.5, 327.5, 406.5], [0.025, 0.025, 0.025]
     args = (5.0, 10, 9.81, 0.3, 3.0, [0.0, 0.0, 1.0])
-    big = compare.estimate_supply(means, sems, *args, quantisation_counts=[compare.QUANTISATION_LSB] * 3)
-    small = compare.estimate_supply(means, sems, *args, quantisation_counts=[compare.QUANTISATION_LSB / 20] * 3)
-    default = compare.estimate_supply(means, sems, *args)
+    big = supply.estimate_supply(means, sems, *args, quantisation_counts=[supply.QUANTISATION_LSB] * 3)
+    small = supply.estimate_supply(means, sems, *args, quantisation_counts=[supply.QUANTISATION_LSB / 20] * 3)
+    default = supply.estimate_supply(means, sems, *args)
     assert default.uncertainty == big.uncertainty and big.value == small.value
-    ratio = math.sqrt(0.025**2 + (compare.QUANTISATION_LSB / 20) ** 2) / math.sqrt(0.025**2 + compare.QUANTISATION_LSB**2)
+    ratio = math.sqrt(0.025**2 + (supply.QUANTISATION_LSB / 20) ** 2) / math.sqrt(0.025**2 + supply.QUANTISATION_LSB**2)
     for a in "xyz":
         assert small.contributions[a] == pytest.approx(big.contributions[a] * ratio, rel=1e-9)
-    assert compare.quantisation_error(1, 0.0) == compare.quantisation_error(100, 0.49) == compare.QUANTISATION_LSB
-    assert compare.quantisation_error(100, 0.5) == pytest.approx(compare.QUANTISATION_LSB / 10, rel=1e-15)
+    assert supply.quantisation_error(1, 0.0) == supply.quantisation_error(100, 0.49) == supply.QUANTISATION_LSB
+    assert supply.quantisation_error(100, 0.5) == pytest.approx(supply.QUANTISATION_LSB / 10, rel=1e-15)

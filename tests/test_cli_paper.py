@@ -159,13 +159,13 @@ def test_an_out_that_cannot_be_made_is_a_clean_error_with_json(tmp_path):
 
 def test_the_magnitude_legend_covers_no_bar_and_no_label(study):
     """paper/magnitude.png: the legend lies outside the axes, clear of every bar and its value."""
-    from harness import plots
+    from harness.paper import figures
 
     out, _ = study
     mrows = rows(out / "magnitude.csv")
     for r in mrows:
         r["magnitude_g"], r["local_gravity_g"] = float(r["magnitude_g"]), float(r["local_gravity_g"])
-    fig = plots.magnitude_figure(mrows, "title")
+    fig = figures.magnitude_figure(mrows, "title")
     try:
         fig.canvas.draw()
         renderer = fig.canvas.get_renderer()

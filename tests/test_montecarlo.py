@@ -188,11 +188,9 @@ def test_compare_band_montecarlo(tmp_path, capsys):
     with logfile.Writer(log, {"device": "ADXL335", "supply": 3.0, "orientation": "x-up"}) as w:
         for t, x, y, z in zip(series["time"], series["x_counts"], series["y_counts"], series["z_counts"]):
             w.row(t, x, y, z)
-    try:
-        assert main(["compare", str(log), "--band", "montecarlo", "--duration", "1", "--json",
-                     "--mc-n", str(N), "--mc-workers", "1"]) == 0
-    finally:
-        mc.close_band_client()
+    # compare closes the cluster it started for the band when it is done
+    assert main(["compare", str(log), "--band", "montecarlo", "--duration", "1", "--json",
+                 "--mc-n", str(N), "--mc-workers", "1"]) == 0
     d = json.loads(capsys.readouterr().out)
     g = d["groups"][0]
     band = g["band"]

@@ -18,7 +18,7 @@ from typing import Optional
 import pytest
 import serial
 
-from harness import emulate, logfile, orientations, serial_log
+from harness import emulate, log_settings, logfile, orientations, serial_log
 
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = [sys.executable, "-m", "harness"]
@@ -474,18 +474,18 @@ def test_a_device_that_names_no_preset_is_kept_with_a_warning(tmp_path, emulator
 
 
 def test_the_device_names_are_the_ones_compare_maps_to_a_preset(tmp_path):
-    """serial_log.device_preset reads `device` as compare does (compare.settings_for)."""
+    """log_settings.device_preset reads `device` as compare does (compare.settings_for)."""
     if not (ROOT / "harness" / "compare.py").exists():
         pytest.skip("compare is not in this tree")
     from harness import compare
 
-    names = serial_log.known_devices()
+    names = log_settings.known_devices()
     assert "ADXL335" in names and "ADXL335_typical" in names
     for device in names + ["adxl335", "my board", "ADXL"]:
         p = tmp_path / "d.csv"
         with logfile.Writer(p, {"device": device}) as w:
             w.row(0.0, 1, 2, 3)
         st = compare.settings_for(logfile.read(p))
-        mine = serial_log.device_preset(device)
+        mine = log_settings.device_preset(device)
         assert (st.preset if st.sources["preset"].startswith("log metadata") else None) == mine, device
         assert (mine is not None) == (device in names)

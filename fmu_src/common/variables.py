@@ -147,8 +147,8 @@ class ModelDef:
             if (causality is None or v.causality == causality) and (type is None or v.type == type)
         ]
 
-    def starts(self) -> dict[str, Number]:
-        return {v.name: v.start for v in self.variables}
+    def starts(self, causality: Optional[str] = None) -> dict[str, Number]:
+        return {v.name: v.start for v in self.variables if causality is None or v.causality == causality}
 
     @property
     def guid(self) -> str:

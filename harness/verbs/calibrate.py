@@ -6,7 +6,10 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
+from fmu_src.common.variables import G_N
+
 from .. import calibrate as cal_mod
+from .. import presets
 from ..errors import FAILED, OK
 from ..summary import format_table
 
@@ -77,7 +80,7 @@ def render(c: cal_mod.Calibration, out, checks) -> str:
     lines = [
         f"{len(c.positions)} positions from {len({p.log for p in c.positions})} log(s); base preset {st.preset} [{src['preset']}]",
         f"site: latitude {st.latitude:g} deg [{src['latitude']}], height {st.height:g} m [{src['height']}], "
-        f"g_local {st.g_local:.6f} m/s^2 = {st.g_local / cal_mod.G_N:.6f} g (GRS 1980, gravity preset {st.gravity})",
+        f"g_local {st.g_local:.6f} m/s^2 = {st.g_local / G_N:.6f} g (GRS 1980, gravity preset {st.gravity})",
         f"ADC {st.adc_bits} bits [{src['adc_bits']}], vref {st.vref:g} V [{src['vref']}]; supply {st.supply:g} V [{src['supply']}]",
         "",
         "fit per axis (estimate +- standard error):",
@@ -144,7 +147,7 @@ def run(args) -> int:
                           orientation=args.orientation, skip_s=args.skip, magnitude_tolerance=args.magnitude_tolerance)
     checks = []
     if not args.no_verify:
-        values = cal_mod.read_ssv(args.out) if args.out else cal_mod.ssv_values(c)
+        values = presets.read_values(args.out) if args.out else cal_mod.ssv_values(c)
         checks = cal_mod.verify(c, values, adc=args.adc, duration=args.verify_duration, rate=args.rate,
                                 seed=args.seed, native=args.native)
     reproduced = all(k.max_abs <= cal_mod.VERIFY_TOLERANCE for k in checks) if checks else None

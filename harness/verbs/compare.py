@@ -4,9 +4,14 @@ from __future__ import annotations
 import json
 import sys
 
+from fmu_src.common.variables import G_N
+
 from .. import compare as cmp
+from ..bands import BAND_QUANTISATION, BAND_SEMS, band_names
 from ..errors import FAILED, OK
+from ..montecarlo import MonteCarloSettings
 from ..summary import format_table, no_negative_zero
+from ..supply import DITHER_STD_LSB, QUANTISATION_LSB
 
 NAME = "compare"
 HELP = "a logged session against the model: Table-1 style in counts and in g, tolerance band, supply estimate"
@@ -50,7 +55,7 @@ def add_arguments(p) -> None:
     p.add_argument("--supply", type=float, help="accelerometer supply in V (default: the log's, else 3.0)")
     p.add_argument("--adc-bits", type=int, help="ADC resolution (default: the log's, else 10)")
     p.add_argument("--vref", type=float, help="ADC reference in V (default: the log's, else 5.0)")
-    p.add_argument("--band", default="corners", help=f"tolerance band: {', '.join(cmp.band_names())} (default corners)")
+    p.add_argument("--band", default="corners", help=f"tolerance band: {', '.join(band_names())} (default corners)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per model run (default 2)")
     p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
@@ -71,11 +76,11 @@ def _quantisation_text(q: dict, g) -> str:
     for a in g.axes:
         if a.axis not in q:
             continue
-        if q[a.axis] < cmp.QUANTISATION_LSB:
+        if q[a.axis] < QUANTISATION_LSB:
             parts.append(f"{a.axis} {q[a.axis]:.4f} LSB = (1/sqrt(12))/sqrt({a.n}) (dithered: std {a.counts_std:.2f} "
-                         f">= {cmp.DITHER_STD_LSB:g} LSB)")
+                         f">= {DITHER_STD_LSB:g} LSB)")
         else:
-            why = "one reading" if a.n == 1 else f"undithered: std {a.counts_std:.2f} < {cmp.DITHER_STD_LSB:g} LSB"
+            why = "one reading" if a.n == 1 else f"undithered: std {a.counts_std:.2f} < {DITHER_STD_LSB:g} LSB"
             parts.append(f"{a.axis} {q[a.axis]:.4f} LSB = 1/sqrt(12) ({why})")
     return "; ".join(parts)
 
@@ -94,7 +99,7 @@ def render(c: cmp.Comparison) -> str:
     for g in c.groups:
         out.append("")
         out.append(f"orientation {g.orientation} [{g.orientation_source}], {g.n_rows} rows from line {g.first_line}; "
-                   f"g_local {g.g_local:.5f} m/s^2 = {g.g_local / cmp.G_N:.5f} g")
+                   f"g_local {g.g_local:.5f} m/s^2 = {g.g_local / G_N:.5f} g")
         out.append("counts:")
         out.append(format_table(
             ["axis", "n", "mean", "std", "sem", "model", "band lo", "band hi", "+- margin", "in band"],
@@ -109,12 +114,12 @@ def render(c: cmp.Comparison) -> str:
               _f(a.model_g_paper), _f(a.model_g_atmega), _f(a.model_reading_g),
               "-" if a.band_lo_g_paper is None else f"{a.band_lo_g_paper:.3f}..{a.band_hi_g_paper:.3f}"] for a in g.axes]))
         out.append(f"|reading| = {g.magnitude_g_paper:.4f} g (2^N - 1), {g.magnitude_g_atmega:.4f} g (2^N); "
-                   f"local gravity {g.g_local / cmp.G_N:.4f} g")
+                   f"local gravity {g.g_local / G_N:.4f} g")
         if g.band is None:
             out.append("band: none for this device (no datasheet corner presets)")
         else:
-            out.append(f"band: {g.band.description}; a mean is in the band within {cmp.BAND_SEMS:g} standard errors "
-                       f"of the mean + {cmp.BAND_QUANTISATION:g} count (the margin)")
+            out.append(f"band: {g.band.description}; a mean is in the band within {BAND_SEMS:g} standard errors "
+                       f"of the mean + {BAND_QUANTISATION:g} count (the margin)")
         se = g.supply
         if se is not None:
             if se.value is None:
@@ -136,14 +141,16 @@ def render(c: cmp.Comparison) -> str:
 
 
 def run(args) -> int:
+    mc = MonteCarloSettings()
+    for name, value in (("n", args.mc_n), ("workers", args.mc_workers), ("scheduler", args.mc_scheduler)):
+        if value is not None:  # None keeps the default
+            setattr(mc, name, value)
     if args.band == "montecarlo":
-        from .. import montecarlo
-
-        montecarlo.configure_band(n=args.mc_n, workers=args.mc_workers, scheduler=args.mc_scheduler)
+        mc.check()  # before the log is read
     c = cmp.compare(
         args.log, preset=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
         adc_bits=args.adc_bits, vref=args.vref, band=args.band, duration=args.duration, rate=args.rate,
-        seed=args.seed, native=args.native,
+        seed=args.seed, native=args.native, mc=mc,
     )
     for w in c.warnings:  # on stderr whatever the output format; also in --json's "warnings"
         print(f"warning: {w}", file=sys.stderr)

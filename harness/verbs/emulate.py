@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .. import emulate as em
 from ..errors import OK, UserError
+from ..scenario import Scenario
 
 NAME = "emulate"
 HELP = "a virtual Arduino UNO + ADXL335 on a pseudo-terminal, streaming the simulated bench in the sketch's format"
@@ -92,8 +93,6 @@ def _check(args) -> None:
 
 
 def run(args) -> int:
-    from ..scenario import Scenario
-
     _check(args)
     samples = args.samples
     if args.duration is not None:

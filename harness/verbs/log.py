@@ -10,7 +10,9 @@ from pathlib import Path
 
 from .. import logfile, orientations
 from ..errors import FAILED, OK, UserError
-from ..serial_log import Recorder, Settings, device_preset, known_devices
+from ..log_settings import device_preset, known_devices
+from ..scenario import Scenario
+from ..serial_log import Recorder, Settings
 
 NAME = "log"
 HELP = "record an Arduino's ADXL335 stream (firmware/adxl335_logger) from a serial port into a log file"
@@ -53,8 +55,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _check(args) -> list[str]:
     """The values a user typed, each in range (UserError naming the option); the warnings."""
-    from ..scenario import Scenario
-
     if not 0 < args.baud <= 10_000_000:
         raise UserError(f"--baud {args.baud}: expected a baud rate 1..10000000 (the sketch's BAUD, e.g. 115200)")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):

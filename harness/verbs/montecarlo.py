@@ -7,6 +7,7 @@ from pathlib import Path
 from .. import montecarlo as mc
 from .. import tolerances
 from ..errors import OK
+from ..scenario import Scenario, default_adc, load
 from ..summary import format_table
 
 NAME = "montecarlo"
@@ -52,8 +53,6 @@ def add_arguments(p) -> None:
 
 def setup_from_args(args) -> mc.Setup:
     """The shared bench of every instance, checked like any other run (scenario.Scenario)."""
-    from ..scenario import Scenario, load
-
     tolerances.family_of(args.preset)  # a preset without tolerances fails before anything starts
     supply = args.supply
     if supply is None:  # the preset's own supply (ADXL100x: 5 V), else the ADXL335's 3 V
@@ -62,8 +61,6 @@ def setup_from_args(args) -> mc.Setup:
                  adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native)
     s.check()
     a = s.arguments()
-    from ..scenario import default_adc
-
     labels = {"gravity": s.gravity, "orientation": s.orientation, "adc": s.adc or default_adc()}
     return mc.Setup(args.preset, a["accelerometer"], a["gravity"], a["adc"], s.duration, s.rate, s.native, labels)
 

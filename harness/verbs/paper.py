@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 
 from .. import eq4
 from ..errors import OK
 from ..outputs import prepare_dir
-from ..paper import run_study
+from ..paper import report as paper_report
+from ..paper.study import run_study
 from ..summary import no_negative_zero
 
 NAME = "paper"
@@ -45,6 +47,14 @@ def run(args) -> int:
     say = (lambda s: None) if args.quiet else (lambda s: print(f"[paper] {s}", file=sys.stderr, flush=True))
     study = run_study(out, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native,
                       progress=not args.quiet, log=say)
+    say("figures and the report")
+    # matplotlib (0.6 s to import) only when there is something to draw, not for every CLI start
+    from ..paper import figures
+
+    t0 = time.perf_counter()
+    study.figures = figures.paper_figures(study)
+    study.seconds += time.perf_counter() - t0
+    paper_report.write(study)
     report = out / "report.md"
     if args.json:
         print(json.dumps(summary(study)))

@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import json
 
+from fmu_src.common.variables import AXES
+
 from .. import scenario
 from ..errors import OK
-from ..outputs import prepare_dir
-from ..paper import write_series
-from ..scenario import AXES, Scenario
+from ..outputs import prepare_dir, write_series
+from ..scenario import Scenario
 from ..summary import axis_stats, format_table
 
 NAME = "simulate"
@@ -59,7 +60,7 @@ def run(args) -> int:
     csv_path = out / "simulation.csv"
     png_path = out / "simulation.png"
     write_series(csv_path, series)
-    from .. import plots  # matplotlib only when there is something to draw
+    from .. import plots  # matplotlib (0.6 s to import) only when there is something to draw, not for every CLI start
 
     vals = scenario.accelerometer_values(s.accelerometer)
     bits, vref = scenario.adc_settings(s)

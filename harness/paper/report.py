@@ -1,20 +1,17 @@
-"""report.md of the paper's study (harness.paper.Study): readable on its own."""
+"""report.md of the paper's study (harness.paper.study.Study): readable on its own."""
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Optional
 
-from . import eq4
-from .compare import BAND_QUANTISATION, BAND_SEMS
-from .paper import ERROR_DEFINITIONS, PAPER_FIG4, PAPER_GRAVITY_KYIV, PAPER_MODEL, TABLES, Study
+from fmu_src.common.variables import AXES, G_N
 
-# ADXL335 datasheet (PAPER.md "Other ADXL335 datasheet facts"): the bandwidth without an
-# external capacitor, for the note on the paper's Fig. 4
-NO_CAP_BANDWIDTH = {"x": 1600.0, "y": 1600.0, "z": 550.0}  # Hz
-from .summary import markdown_table, no_negative_zero
-
-G_N = 9.80665
-AXES = ("x", "y", "z")
+from .. import eq4
+from ..bands import BAND_QUANTISATION, BAND_SEMS
+from ..scenario import accelerometer_values
+from ..summary import markdown_table, no_negative_zero
+from .printed import ERROR_DEFINITIONS, NO_CAP_BANDWIDTH, PAPER_FIG4, PAPER_GRAVITY_KYIV, PAPER_MODEL, TABLES
+from .study import Study
 
 
 def _n(x: Optional[float], fmt: str = "{:.4f}") -> str:
@@ -203,8 +200,6 @@ def render(study: Study) -> str:
     add("")
     pp = {a: (typ_v.reading[a].max - typ_v.reading[a].min) * 1000 for a in AXES}
     nocap = {a: NO_CAP_BANDWIDTH[a] for a in AXES}
-    from .scenario import accelerometer_values
-
     density = {a: accelerometer_values(typ_v.variant.accelerometer)[f"noise_density_{a}"] for a in AXES}
     rms_nocap = {a: density[a] * (1.6 * nocap[a]) ** 0.5 * 1000 for a in AXES}
     add("Noise: the model's is the datasheet density through the 50 Hz output filter (C = 0.1 uF): "
@@ -345,8 +340,6 @@ def render(study: Study) -> str:
 
 def _other_root(study: Study, est) -> str:
     """The sentence on the rejected solution: what it would read."""
-    from .scenario import accelerometer_values
-
     other = [r for r in est.roots if abs(r - est.value) > 1e-9][0]
     vals = accelerometer_values(study.comparison.settings.preset)
     volts = eq4.counts_to_volts([study.counts[a] for a in AXES], study.adc["vref"], study.adc["bits"], eq4.ATMEGA,
@@ -358,8 +351,6 @@ def _other_root(study: Study, est) -> str:
 
 def _offset_g(study: Study) -> float:
     """Mean X/Y zero-g offset (g) implied by the measured counts vs the typical model at the implied supply."""
-    from .scenario import accelerometer_values
-
     sup_v = _variant(study, "typical_supply")
     vals = accelerometer_values(sup_v.variant.accelerometer)
     s = eq4.ratiometric_sensitivity(vals["sensitivity_nominal"], sup_v.variant.supply, vals["supply_reference"])

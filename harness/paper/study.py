@@ -14,8 +14,10 @@
 7. the paper's reading against the datasheet band and the supply estimate
    (harness.compare).
 
-Everything the paper prints is in this module's constants (the raw counts in
-harness/data/paper_reported.csv); everything else is computed.
+Everything the paper prints is in harness.paper.printed (the raw counts in
+harness/data/paper_reported.csv); everything else is computed.  The `paper` verb
+runs the study, then draws its figures (harness.paper.figures) and writes its
+report (harness.paper.report).
 """
 from __future__ import annotations
 
@@ -26,43 +28,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-import numpy as np
+from fmu_src.common.variables import AXES, G_N
 
-from . import compare as cmp
-from . import eq4, gravity, logfile, scenario
-from .scenario import AXES, Scenario
-from .summary import axis_stats
-
-G_N = 9.80665
-PAPER_LOG = Path(__file__).resolve().parent / "data" / "paper_reported.csv"
-
-# -- what the paper prints ----------------------------------------------------
-PAPER_GRAVITY_KYIV = 9.8106  # m/s^2, its result with phi = 50.27, g0 = 9.78, H = 0
-PAPER_MODEL = {"x": 0.22, "y": 0.22, "z": 1.415}  # g, the "model" column of Tables 1 and 2
-PAPER_FIG4 = {"x": (0.21, 0.26), "y": (0.215, 0.26), "z": (1.38, 1.45)}  # g, read off Fig. 4's axes
-UNO_3V3 = 3.3  # V, the Arduino UNO's 3.3 V pin: the hypothesis the supply estimate points at
-
-
-@dataclass(frozen=True)
-class PaperTable:
-    number: int
-    sensitivity: float  # V/g used in eq. 4
-    experiment: dict  # axis -> g, as printed
-    error_pct: dict  # axis -> %, as printed
-    decimals: int  # digits the paper prints for the experiment
-
-
-TABLES = (
-    PaperTable(1, 0.30, {"x": 0.34, "y": 0.33, "z": 1.61}, {"x": 50, "y": 50, "z": 13}, 2),
-    PaperTable(2, 0.33, {"x": 0.313, "y": 0.297, "z": 1.467}, {"x": 32, "y": 32, "z": 3}, 3),
-)
-
-# error definitions: (exp, model) -> fraction
-ERROR_DEFINITIONS: dict[str, tuple[str, Callable[[float, float], float]]] = {
-    "model": ("(experiment - model) / model", lambda e, m: (e - m) / m),
-    "measurement": ("(experiment - model) / experiment", lambda e, m: (e - m) / e),
-}
-
+from .. import compare as cmp
+from .. import eq4, gravity, logfile, scenario
+from ..outputs import write_series
+from ..scenario import Scenario
+from ..summary import axis_stats
+from .printed import ERROR_DEFINITIONS, PAPER_FIG4, PAPER_GRAVITY_KYIV, PAPER_LOG, PAPER_MODEL, TABLES, UNO_3V3
 
 def _err(definition: str, e: float, m: float) -> Optional[float]:
     """Error in % by one definition; None where the denominator is (nearly) zero."""
@@ -279,9 +252,7 @@ def z_only_supply(study: Study) -> Optional[float]:
 
 def run_study(out: Path, duration: float = 300.0, rate: float = 100.0, seed: int = 1, native: bool = False,
               progress: bool = True, log: Callable[[str], None] = lambda s: None) -> Study:
-    """The whole study; writes CSV tables, PNG figures and report.md into `out`."""
-    from . import plots, paper_report
-
+    """The whole study's numbers; writes its CSV tables into `out` (the verb adds the figures and the report)."""
     t_start = time.perf_counter()
     Scenario(accelerometer="ADXL335_paper", gravity="Kyiv_paper", duration=duration, rate=rate, seed=seed,
              native=native).check()  # the user's numbers, before anything runs or is written
@@ -318,11 +289,9 @@ def run_study(out: Path, duration: float = 300.0, rate: float = 100.0, seed: int
     study.beside_rows = beside_section(study)
     study.magnitude_rows = magnitude_section(study)
 
-    log("tables and figures")
+    log("tables")
     study.tables = write_tables(study)
-    study.figures = plots.paper_figures(study)
     study.seconds = time.perf_counter() - t_start
-    paper_report.write(study)
     return study
 
 
@@ -376,12 +345,3 @@ def write_tables(study: Study) -> dict:
         write_series(path, vr.series)
         files[f"simulation_{vr.variant.key}"] = path
     return files
-
-
-def write_series(path: Path, series: dict) -> None:
-    """Time first, then every output, one row per communication point."""
-    names = ["time"] + [k for k in series if k != "time"]
-    data = np.column_stack([np.asarray(series[k], dtype=float) for k in names])
-    ints = {i for i, k in enumerate(names) if np.issubdtype(np.asarray(series[k]).dtype, np.integer)}
-    fmt = ["%d" if i in ints else "%.10g" for i in range(len(names))]
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt=fmt)
