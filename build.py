@@ -11,6 +11,7 @@ installed into .venv from requirements.txt, once, and again when it changes.
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
@@ -24,6 +25,7 @@ ROOT = Path(__file__).resolve().parent
 VENV = ROOT / ".venv"
 BUILD = ROOT / "build"
 REQUIREMENTS = ROOT / "requirements.txt"
+PYPROJECT = ROOT / "pyproject.toml"
 
 sys.path.insert(0, str(ROOT))
 from fmu_src.models import MODELS  # noqa: E402  (the one registry of the models)
@@ -45,10 +47,19 @@ def in_venv() -> bool:
 
 
 def ensure_venv() -> None:
-    """Create .venv and install the pinned requirements (again if they changed)."""
+    """Create .venv and install the pinned requirements (again if they changed), then the project."""
     if not venv_python().exists():
         log("creating .venv")
         subprocess.run([sys.executable, "-m", "venv", str(VENV)], check=True)
+    # one installer at a time: several checkouts may share one .venv (a symlink), and two pips
+    # writing into one site-packages at once can leave it broken
+    with open(VENV / ".install.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        _install_requirements()
+        install_project()
+
+
+def _install_requirements() -> None:
     stamp = VENV / ".requirements.sha256"
     digest = hashlib.sha256(REQUIREMENTS.read_bytes()).hexdigest()
     if not stamp.exists() or stamp.read_text().strip() != digest:
@@ -56,6 +67,22 @@ def ensure_venv() -> None:
         pip = [str(venv_python()), "-m", "pip", "--disable-pip-version-check", "-q"]
         subprocess.run([*pip, "install", "-r", str(REQUIREMENTS)], check=True)
         stamp.write_text(digest)
+
+
+def install_project() -> None:
+    """The project itself into .venv, editable (the harness finds build/ and ssp/ beside it), so that
+    `.venv/bin/adxl-fmu` works; again when pyproject.toml (or the requirements under it) changed.
+    --no-deps: requirements.txt's pins are the dependencies; --no-build-isolation: the pinned
+    setuptools in .venv builds it, nothing else is fetched."""
+    stamp = VENV / ".project.sha256"
+    digest = hashlib.sha256(PYPROJECT.read_bytes() + REQUIREMENTS.read_bytes()).hexdigest()
+    if stamp.exists() and stamp.read_text().strip() == digest and (VENV / "bin" / "adxl-fmu").exists():
+        return
+    log("installing the project (pyproject.toml) into .venv")
+    pip = [str(venv_python()), "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "install", "--no-deps", "--no-build-isolation", "-e", str(ROOT)], check=True,
+                   stdout=subprocess.DEVNULL)
+    stamp.write_text(digest)
 
 
 def reexec_in_venv() -> None:

@@ -37,3 +37,4 @@ MODELS: tuple[Model, ...] = (
 )
 BY_IDENTIFIER = {m.identifier: m for m in MODELS}
 BY_ROLE = {m.role: m for m in MODELS}
+PRODUCT_FIRST: tuple[Model, ...] = tuple(sorted(MODELS, key=lambda m: m.role != "accelerometer"))  # docs, presets, bench

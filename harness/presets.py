@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Optional, Union
 from xml.sax.saxutils import escape, quoteattr
 
-from fmu_src.models import BY_IDENTIFIER, MODELS
+from fmu_src.models import BY_IDENTIFIER, MODELS, PRODUCT_FIRST
 
 from .errors import UserError
 
@@ -38,7 +38,7 @@ SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 ANNOTATION_TYPE = "adxl-fmu.preset"
 # the FMUs a preset may be for, the product first (the order of names()), then the bench's chain
-COMPONENTS = tuple(m.identifier for m in sorted(MODELS, key=lambda m: m.role != "accelerometer"))
+COMPONENTS = tuple(m.identifier for m in PRODUCT_FIRST)
 
 Value = Union[float, int, bool]
 

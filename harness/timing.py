@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fmu_src.models import BY_ROLE, MODELS
+from fmu_src.models import PRODUCT_FIRST
 
 from .errors import UserError
 from .fmu import BUILD, Instance
@@ -44,8 +44,7 @@ class Subject:
 def subjects(only=None) -> list[Subject]:
     """Every FMU that build.py made: python ones, the Empty reference, native ones."""
     found = []
-    product = BY_ROLE["accelerometer"]
-    for model in (product, *(m for m in MODELS if m is not product)):  # the product first, then the chain's order
+    for model in PRODUCT_FIRST:
         ident = model.identifier
         p = BUILD / f"{ident}.fmu"
         if p.exists():
