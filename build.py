@@ -181,9 +181,8 @@ def build_all() -> None:
     BUILD.mkdir(exist_ok=True)
     guard = compile_guard(BUILD / "obj" / "guard.so")
     for identifier, package in PYTHON_FMUS.items():
-        if (ROOT / "fmu_src" / package / "slave.py").exists():
-            log(f"building build/{identifier}.fmu")
-            build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
+        log(f"building build/{identifier}.fmu")
+        build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
     # further steps (the SSP, the native FMUs), one script each, run in name order

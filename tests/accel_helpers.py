@@ -5,8 +5,7 @@ import math
 
 import numpy as np
 
-G_N = 9.80665
-AXES = ("x", "y", "z")
+from fmu_src.common.variables import AXES, G_N
 OUTPUTS = ["ax_out", "ay_out", "az_out", "vx_out", "vy_out", "vz_out"]
 
 

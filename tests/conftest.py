@@ -9,9 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from harness.fmu import Instance, fmu_path  # noqa: E402
-
-G_N = 9.80665
+from harness.fmu import Instance, fmu_path  # noqa: E402  (after the path is set)
 
 
 def _instances(path: Path, default_name: str):

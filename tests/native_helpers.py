@@ -12,9 +12,11 @@ from typing import Iterable
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 
+from fmu_src.models import PRODUCT_FIRST
+
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
-MODELS = ("Accelerometer", "GravitySource", "ArduinoADC")
+MODELS = tuple(m.identifier for m in PRODUCT_FIRST)  # the registry, the product first
 
 
 def load_tool(path: Path, name: str):

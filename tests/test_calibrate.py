@@ -19,7 +19,7 @@ from harness.__main__ import main
 from harness.errors import UserError
 from harness.fmu import BUILD
 
-G_N = 9.80665
+from fmu_src.common.variables import G_N
 RATE = 100.0
 SECONDS = 2.0  # per position
 REPEATS = 3  # placements per orientation: 18 positions, 14 degrees of freedom per axis

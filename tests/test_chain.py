@@ -12,8 +12,7 @@ from harness import chain, orientations, presets
 from harness.errors import UserError
 from harness.fmu import BUILD
 
-G_N = 9.80665
-AXES = "xyz"
+from fmu_src.common.variables import AXES, G_N
 COUNTS = tuple(f"{a}_counts" for a in AXES)
 ACCEL_DEFAULTS = {v.name: v.start for v in ACCELEROMETER.variables if v.causality != "output"}
 QUIET = {"noise_enabled": False}

@@ -11,7 +11,7 @@ from harness.gravity import from_values
 
 from cli_helpers import PAPER_LOG, clean_error, harness, one_json
 
-G_N = 9.80665
+from fmu_src.common.variables import G_N
 COUNTS = {"x": 328, "y": 327, "z": 406}  # what the paper reports
 
 

@@ -12,7 +12,7 @@ from harness.gravity import normal_gravity
 
 from cli_helpers import clean_error, harness, is_png, one_json
 
-G_N = 9.80665
+from fmu_src.common.variables import G_N
 COUNTS = {"x": 328, "y": 327, "z": 406}
 # what the paper prints (PAPER.md): Tables 1 and 2
 PAPER_MODEL = {"x": 0.22, "y": 0.22, "z": 1.415}

@@ -14,7 +14,7 @@ from harness.gravity import from_values
 
 from cli_helpers import clean_error, harness, is_png, one_json
 
-G_N = 9.80665
+from fmu_src.common.variables import G_N
 RATE, DURATION = 100.0, 2.0
 N = int(DURATION * RATE)
 

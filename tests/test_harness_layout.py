@@ -118,3 +118,23 @@ def test_no_harness_module_is_too_long():
     assert not too_long, f"over {MAX_LINES} lines (split them, or allow-list one with its reason): {too_long}"
     for rel in LONG_MODULES:
         assert (ROOT / rel).exists(), f"{rel} is allow-listed but does not exist"
+
+
+def test_one_home_for_g_n_and_the_axes():
+    """G_N and AXES are defined once (fmu_src/common/variables.py) and imported everywhere else."""
+    from fmu_src.common.variables import AXES, G_N
+
+    assert G_N == 9.80665  # standard gravity (3rd CGPM, 1901), the g of every datasheet
+    assert AXES == ("x", "y", "z")
+    home = ROOT / "fmu_src" / "common" / "variables.py"
+    copies = []
+    for folder in ("harness", "tests", "tools", "fmu_src"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            if path == home:
+                continue
+            for node in ast.parse(path.read_text(encoding="utf-8")).body:
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+                for t in targets:
+                    if isinstance(t, ast.Name) and t.id in ("G_N", "AXES"):
+                        copies.append(f"{path.relative_to(ROOT)}:{node.lineno} {t.id}")
+    assert not copies, f"defined again (import it from fmu_src.common.variables): {copies}"

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fmu_src.common.variables import G_N
 from harness import montecarlo as mc
 from harness import scenario, tolerances
 from harness.__main__ import main
@@ -21,7 +22,6 @@ from harness.gravity import normal_gravity
 N = 8  # instances: keep the clusters' work small
 DURATION = 1.0
 RATE = 100.0
-G_N = 9.80665
 
 
 def setup(preset="ADXL335_typical", orientation="z-up", duration=DURATION) -> mc.Setup:

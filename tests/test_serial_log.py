@@ -269,8 +269,6 @@ def test_emulate_log_compare_the_logged_means_are_the_simulated_ones(tmp_path, e
     """The emulator streams the bench of a scenario from sample 0 (the UNO resets on
     open); `compare` runs the model for the log's metadata (device -> preset,
     supply, ADC) over the same 200 samples with the same seed: the same means."""
-    if not (ROOT / "harness" / "verbs" / "compare.py").exists():
-        pytest.skip("the compare verb is not in this tree")
     emu = emulator("--speed", "10", "--boot-delay", "0.2", "--preset", "ADXL335_typical", "--supply", "3.0",
                    "--orientation", "z-up", "--seed", "1")
     out = tmp_path / "log.csv"
@@ -475,8 +473,6 @@ def test_a_device_that_names_no_preset_is_kept_with_a_warning(tmp_path, emulator
 
 def test_the_device_names_are_the_ones_compare_maps_to_a_preset(tmp_path):
     """log_settings.device_preset reads `device` as compare does (compare.settings_for)."""
-    if not (ROOT / "harness" / "compare.py").exists():
-        pytest.skip("compare is not in this tree")
     from harness import compare
 
     names = log_settings.known_devices()

@@ -8,11 +8,12 @@ import zipfile
 import pytest
 from fmpy.ssp.ssd import read_ssd
 
+from fmu_src.models import MODELS
 from harness import presets, ssp_pack
 from harness.fmu import BUILD
 
 SSP = BUILD / "KyivBench.ssp"
-FMUS = ("GravitySource", "Accelerometer", "ArduinoADC")
+FMUS = tuple(m.identifier for m in MODELS)  # the registry, in the chain's order
 
 
 @pytest.fixture(scope="module")
