@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import virtual_uno_config as vu
+from harness import virtual_uno as vu
 from virtual_uno_helpers import Board, boots, conversions, read_until, skip_unless_built
 
 from harness import calibrate, logfile, orientations, scenario, serial_log

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import virtual_uno_config as vu
+from harness import virtual_uno as vu
 from virtual_uno_helpers import Board, conversions, read_until, skip_unless_built
 
 from harness.fmu import Instance

@@ -1,6 +1,6 @@
 """The virtual UNO (build/firmware/virtual_uno) driven from Python: its config, a run, its trace.
 
-The config writer is virtual_uno_config; these are the tests' helpers around it:
+The config writer is harness.virtual_uno; these are the tests' helpers around it:
 skip reasons naming the Debian packages, a process that is stopped at the end of a test,
 and readers for the board's trace (one line per conversion) and its record of the bytes sent.
 """
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-import virtual_uno_config as vu
+from harness import virtual_uno as vu
 
 ROOT = Path(__file__).resolve().parent.parent
 

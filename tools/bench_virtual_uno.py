@@ -22,13 +22,11 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-for p in (ROOT, ROOT / "tests"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
 
-import virtual_uno_config as vu
-
-from harness.scenario import Scenario
+from harness import virtual_uno as vu  # noqa: E402
+from harness.scenario import Scenario  # noqa: E402
 
 
 def _drain(link: Path, stop: threading.Event) -> None:

@@ -1,4 +1,4 @@
-"""The virtual UNO's config (build/firmware/virtual_uno CONFIG), written from a bench scenario.
+"""The virtual UNO (build/firmware/virtual_uno): its config, written from a bench scenario, and its run.
 
 The board (firmware/virtual_uno/virtual_uno.c) knows nothing of presets or orientations:
 this module turns the harness's names into what it takes: the native GravitySource and
@@ -6,17 +6,30 @@ Accelerometer FMUs (extracted; binary, GUID, resource URI), every start value by
 reference (the presets, the supply, the seed, the orientation's angles), the SSD's
 connections between the two, A0..A2 on vx_out, vy_out, vz_out, a schedule of
 orientations as timed changes of the GravitySource's roll, pitch and yaw, and AVcc and
-AREF from the sketch's VREF_V and EXTERNAL_AREF.
+AREF from the sketch's VREF_V and EXTERNAL_AREF.  `Board` runs it (the engine of
+`harness emulate --firmware`): signals forwarded, its stderr passed through, its JSON summary
+read.  docs/virtual_uno.md says how the board works and what was checked.
 """
 from __future__ import annotations
 
+import json
 import math
 import re
+import signal
+import subprocess
+import sys
 import tempfile
+import threading
+import time
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from fmpy import read_model_description
+
+from . import orientations, ssp_pack
+from .errors import UserError
 
 ROOT = Path(__file__).resolve().parent.parent
 SKETCH = ROOT / "firmware" / "adxl335_logger" / "adxl335_logger.ino"
@@ -28,11 +41,12 @@ PINS = ("vx_out", "vy_out", "vz_out")  # A0, A1, A2 (docs/wiring.md)
 SENSOR_STEP = 1e-4  # s: 1/32 of the ADXL335's 3.2 ms filter time constant at 50 Hz
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError):
     """A value the board cannot take, naming it and the valid range."""
 
 
 def native_fmu(identifier: str) -> Path:
+    """Where build.py puts a native FMU (the board loads the linux64 binary of it)."""
     return ROOT / "build" / "native" / f"{identifier}.fmu"
 
 
@@ -131,8 +145,6 @@ class Config:
 
 def _fmu_lines(name: str, fmu: Path, unzip_root: Path) -> tuple[list[str], dict]:
     """The `fmu` line of one native FMU (extracted under unzip_root) and its variables by name."""
-    from fmpy import read_model_description
-
     if not fmu.exists():
         raise ConfigError(f"{fmu} does not exist: run `python3 build.py build` (the native FMUs)")
     md = read_model_description(str(fmu))
@@ -163,8 +175,6 @@ def bench_lines(accelerometer: dict, gravity: dict, schedule: Sequence[tuple[flo
                 unzip_root: Path | None = None) -> list[str]:
     """The analog side: GravitySource -> Accelerometer (native FMUs), their start values,
     A0..A2 on vx/vy/vz, and `schedule` (time, {gravity parameter: value}) as timed changes."""
-    from harness import ssp_pack
-
     unzip_root = Path(unzip_root or tempfile.mkdtemp(prefix="virtual_uno_"))
     lines: list[str] = []
     variables = {}
@@ -197,8 +207,6 @@ def bench_lines(accelerometer: dict, gravity: dict, schedule: Sequence[tuple[flo
 
 def parse_schedule(text: str) -> list[tuple[float, str]]:
     """'z-up@0,x-up@2.5' -> [(0.0, 'z-up'), (2.5, 'x-up')] (checked: known names, increasing times)."""
-    from harness import orientations
-
     out: list[tuple[float, str]] = []
     for item in [s.strip() for s in text.split(",") if s.strip()]:
         name, sep, when = item.partition("@")
@@ -222,10 +230,75 @@ def scenario_config(scenario, link: Path, sketch: Sketch | None = None, schedule
                     unzip_root: Path | None = None, **settings) -> Config:
     """A Config for a harness Scenario (preset, gravity, orientation, supply, seed), the
     sketch's reference voltages, and an optional schedule of named orientations."""
-    from harness import orientations
-
     sketch = sketch or read_sketch()
     args = scenario.arguments()
     times = [(t, orientations.angles(name)) for t, name in schedule]
     lines = bench_lines(args["accelerometer"], args["gravity"], times, unzip_root)
     return Config(link=Path(link), avcc=sketch.avcc, aref=sketch.aref, lines=lines, **settings)
+
+
+def missing_parts(elf: Path) -> list[str]:
+    """What the board needs that is not there, each with how to get it (empty: ready)."""
+    out = []
+    if not BOARD.exists():
+        out.append(f"{BOARD.relative_to(ROOT)} (the virtual UNO: `python3 build.py build` with the Debian packages "
+                   f"simavr and libsimavr-dev)")
+    if not elf.exists():
+        out.append(f"{elf} (the firmware: `python3 build.py build` with gcc-avr, avr-libc and arduino-core-avr)")
+    for ident in ("GravitySource", "Accelerometer"):
+        if not native_fmu(ident).exists():
+            out.append(f"{native_fmu(ident).relative_to(ROOT)} (`python3 build.py build`)")
+    return out
+
+
+class Board:
+    """The virtual UNO as a child process: `run()` waits for it, forwarding SIGINT and
+    SIGTERM (stop) and SIGUSR1 (reset), passing its messages to stderr as they come, and
+    returns its summary (exit code in "exit")."""
+
+    FORWARDED = (signal.SIGINT, signal.SIGTERM, signal.SIGUSR1)
+
+    def __init__(self, config_path: Path, on_ready=None) -> None:
+        self.config_path = Path(config_path)
+        self.on_ready = on_ready
+        self.errors: list[str] = []  # the board's "error:" lines
+        self.proc: subprocess.Popen | None = None
+
+    def _relay(self, stream) -> None:
+        for line in stream:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+            if "error:" in line:
+                self.errors.append(line.split("error:", 1)[1].strip())
+
+    def _forward(self, signum, frame) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signum)
+
+    def run(self, link: Path | None = None) -> dict:
+        old = {}
+        self.proc = subprocess.Popen([str(BOARD), str(self.config_path)], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        for sig in self.FORWARDED:
+            try:
+                old[sig] = signal.signal(sig, self._forward)
+            except ValueError:  # not the main thread: no forwarding
+                pass
+        relay = threading.Thread(target=self._relay, args=(self.proc.stderr,), daemon=True)
+        relay.start()
+        try:
+            if self.on_ready and link is not None:
+                while not Path(link).is_symlink() and self.proc.poll() is None:
+                    time.sleep(0.01)
+                if self.proc.poll() is None:
+                    self.on_ready(self)
+            out = self.proc.stdout.read()
+            code = self.proc.wait()
+        finally:
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+        relay.join(5)
+        lines = [x for x in out.splitlines() if x.strip().startswith("{")]
+        summary = json.loads(lines[-1]) if lines else {"ok": False}
+        summary["exit"] = code
+        return summary
