@@ -7,6 +7,7 @@ schedules, and clear errors for bad input."""
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import re
 import signal
@@ -20,6 +21,7 @@ from harness import virtual_uno as vu
 from virtual_uno_helpers import Board, boots, conversions, read_until, skip_unless_built
 
 from harness import calibrate, logfile, orientations, scenario, serial_log
+from harness.__main__ import main
 from harness.fmu import Instance
 from harness.scenario import Scenario
 
@@ -215,7 +217,7 @@ def record(port: Path, out: Path, samples: int, **meta) -> serial_log.Summary:
     return serial_log.Recorder(s).run()
 
 
-def test_a_six_position_session_calibrates_back_to_the_preset(tmp_path, boards):
+def test_a_six_position_session_calibrates_back_to_the_preset(tmp_path, boards, capsys):
     logs = []
     for n, o in enumerate(orientations.NAMES):
         scen = Scenario(orientation=o, supply=3.3, seed=11 + n, accelerometer_overrides=TRUE)
@@ -236,6 +238,11 @@ def test_a_six_position_session_calibrates_back_to_the_preset(tmp_path, boards):
         assert f.sensitivity_at_reference.value == pytest.approx(s_ref, abs=0.6 * lsb * acc["supply_reference"] / 3.3)
         assert f.bias_g.value == pytest.approx(TRUE[f"bias_{a}"], abs=0.6 * lsb / (s_ref * 3.3 / 3.0))
         assert f.zero_g_volts.value == pytest.approx(1.65 + s_ref * 1.1 * TRUE[f"bias_{a}"], abs=0.6 * lsb)
+    # the verb reads them like any log and writes the device's .ssv
+    capsys.readouterr()
+    assert main(["calibrate", *map(str, logs), "--out", str(tmp_path / "device.ssv"), "--native", "--verify-duration", "0.5",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["ok"] is True and (tmp_path / "device.ssv").exists()
 
 
 def test_a_schedule_of_orientations_turns_the_board(tmp_path, boards):

@@ -5,10 +5,12 @@ import argparse
 import json
 import math
 import sys
+import tempfile
 from pathlib import Path
 
 from .. import emulate as em
-from ..errors import OK, UserError
+from .. import virtual_uno as vu
+from ..errors import FAILED, OK, UserError
 from ..scenario import Scenario
 
 NAME = "emulate"
@@ -32,7 +34,20 @@ closed) and come back on a new pty after --hangup-pause seconds.
 "lost" record naming the lines the pty dropped unread (the host closed the
 port, or the emulator stopped on a signal).  At the end of --samples/--duration
 it waits up to 2 s for the host to read everything before it closes the port.
-rows_delivered counts the rows the host read, rows_lost those dropped unread."""
+rows_delivered counts the rows the host read, rows_lost those dropped unread.
+
+the real firmware:
+  python -m harness emulate --firmware --link /tmp/ttyV0 --orientation x-up --duration 60
+  python -m harness emulate --firmware --link /tmp/ttyV0 --schedule z-up@0,x-up@5,y-down@10 --speed 0
+
+--firmware [ELF] runs build/firmware/adxl335_logger.elf (or ELF) on the virtual UNO
+(simavr's ATmega328P, the native GravitySource and Accelerometer FMUs on A0..A2 in the
+MCU's time; docs/virtual_uno.md) instead of the Python copy of the sketch: the rate, baud,
+announcement and reference are the sketch's own.  --supply defaults to the sketch's
+SUPPLY_V; --speed 0 runs as fast as it goes; SIGUSR1 resets the board (as DTR does when a
+host opens the port).  --sent FILE keeps every byte written into the pty, --trace FILE one
+line per conversion; --write-config FILE writes the board's config and exits
+(build/firmware/virtual_uno FILE runs it)."""
 
 
 def _float_list(text: str) -> list[float]:
@@ -48,7 +63,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--preset", default="ADXL335_typical", help="Accelerometer preset (default ADXL335_typical)")
     g.add_argument("--gravity", default="Kyiv", help="gravity preset (default Kyiv)")
     g.add_argument("--orientation", default="z-up", help="named orientation (default z-up)")
-    g.add_argument("--supply", type=float, default=3.0, help="accelerometer supply in V (default 3.0)")
+    g.add_argument("--supply", type=float, help="accelerometer supply in V (default 3.0; with --firmware the sketch's SUPPLY_V)")
     g.add_argument("--adc", help="ArduinoADC preset (default: the UNO's)")
     g.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     g.add_argument("--rate", type=float, default=em.DEFAULT_RATE_HZ, help=f"samples per second, the sketch's SAMPLE_RATE_HZ (default {em.DEFAULT_RATE_HZ})")
@@ -74,6 +89,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     f.add_argument("--no-drain", dest="drain", action="store_false",
                    help="hang up at once, losing what the host has not read yet (default: wait up to 2 s until it has)")
     f.add_argument("--fault-seed", type=int, default=0, help="seed of the fault injection (default 0)")
+    u = p.add_argument_group("the real firmware on the virtual UNO")
+    u.add_argument("--firmware", nargs="?", const=vu.ELF, type=Path, metavar="ELF",
+                   help=f"run the sketch's AVR build on the virtual UNO (default ELF: {vu.ELF.relative_to(vu.ROOT)})")
+    u.add_argument("--schedule", metavar="O@T[,O@T..]",
+                   help="orientations at simulated times, e.g. z-up@0,x-up@5 (instead of --orientation)")
+    u.add_argument("--sensor-step", type=float, default=vu.SENSOR_STEP, metavar="S",
+                   help=f"the FMUs' step in MCU time (default {vu.SENSOR_STEP:g} s)")
+    u.add_argument("--adc-transfer", choices=("datasheet", "simavr"), default="datasheet",
+                   help="the datasheet's floor(V 1024 / Vref) (default) or simavr's own (mV 1023 / Vref_mV)")
+    u.add_argument("--uart-timing", choices=("datasheet", "simavr"), default="datasheet",
+                   help="a byte as the USART's 10-bit 8N1 frame (default) or simavr's 11 bit times")
+    u.add_argument("--sent", type=Path, metavar="FILE", help="write every byte the board put into the pty to FILE")
+    u.add_argument("--trace", type=Path, metavar="FILE", help="write one line per ADC conversion (and per boot) to FILE")
+    u.add_argument("--write-config", type=Path, metavar="FILE", help="write the board's config to FILE and exit")
 
 
 def _check(args) -> None:
@@ -92,7 +121,26 @@ def _check(args) -> None:
         raise UserError(f"--baud {args.baud}: expected a baud rate > 0 (e.g. {em.DEFAULT_BAUD})")
 
 
+# the Python emulator's options that the real firmware decides for itself, with their defaults
+NOT_FOR_FIRMWARE = {"rate": em.DEFAULT_RATE_HZ, "baud": em.DEFAULT_BAUD, "adc": None, "device": None, "boot_delay": 1.0,
+                    "record": None, "garbage": 0.0, "split": 0.0, "split_pause": 0.02, "hangup_at": [], "hangup_pause": 1.0,
+                    "tear": False, "drain": True, "fault_seed": 0}
+FIRMWARE_ONLY = {"schedule": None, "sent": None, "trace": None, "write_config": None, "adc_transfer": "datasheet",
+                 "uart_timing": "datasheet", "sensor_step": vu.SENSOR_STEP}
+
+
+def _option(name: str) -> str:
+    return "--" + {"drain": "no-drain"}.get(name, name.replace("_", "-"))
+
+
 def run(args) -> int:
+    if args.firmware is not None:
+        return _run_firmware(args)
+    for name, default in FIRMWARE_ONLY.items():
+        if getattr(args, name) != default:
+            raise UserError(f"{_option(name)} applies to the real firmware: add --firmware")
+    if args.supply is None:
+        args.supply = 3.0
     _check(args)
     samples = args.samples
     if args.duration is not None:
@@ -138,3 +186,65 @@ def run(args) -> int:
               f"{summary['split']} split, {summary['hangups']} hang-up(s), {summary['simulated_s']:.2f} simulated s",
               file=sys.stderr)
     return OK
+
+
+def _run_firmware(args) -> int:
+    """The real firmware on the virtual UNO (harness.virtual_uno.Board)."""
+    for name, default in NOT_FOR_FIRMWARE.items():
+        if getattr(args, name) != default:
+            raise UserError(f"{_option(name)} does not apply to --firmware: the firmware decides it (edit the sketch, "
+                            f"{vu.SKETCH.relative_to(vu.ROOT)}, and rebuild)")
+    sketch = vu.read_sketch()
+    if not (math.isfinite(args.speed) and 0 <= args.speed < 1e9):
+        raise UserError(f"--speed {args.speed!r}: expected a factor >= 0 (0: as fast as the emulation goes)")
+    if args.samples is not None and args.samples < 1:
+        raise UserError(f"--samples {args.samples}: expected at least 1")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UserError(f"--duration {args.duration!r}: expected a positive number of seconds")
+    missing = vu.missing_parts(args.firmware)
+    if missing:
+        raise UserError("the virtual UNO cannot run; missing: " + "; ".join(missing))
+    if not args.link.parent.is_dir():
+        raise UserError(f"--link {args.link}: the folder {args.link.parent} does not exist")
+    if args.link.exists() and not args.link.is_symlink():
+        raise UserError(f"--link {args.link} exists and is not a symlink; refusing to replace it")
+    schedule = vu.parse_schedule(args.schedule) if args.schedule else []
+    orientation = schedule[0][1] if schedule else args.orientation
+    supply = float(sketch.supply) if args.supply is None else args.supply
+    if f"{supply:g}" != f"{float(sketch.supply):g}":
+        print(f"warning: the sketch announces supply: {sketch.supply}, the sensor runs at {supply:g} V; record with "
+              f"`log --supply {supply:g}` (as on a real board whose SUPPLY_V is not edited)", file=sys.stderr)
+    scen = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=orientation, supply=supply, seed=args.seed,
+                    native=True)
+    scen.check()
+    duration = args.duration if args.duration is not None else (args.samples / sketch.rate_hz if args.samples else 0.0)
+    with tempfile.TemporaryDirectory(prefix="virtual_uno_") as tmp:
+        fmus = args.write_config.with_name(args.write_config.name + ".fmus") if args.write_config else Path(tmp) / "fmus"
+        cfg = vu.scenario_config(scen, args.link, sketch, schedule, unzip_root=fmus, elf=args.firmware.resolve(),
+                                 duration=duration, speed=args.speed, sensor_step=args.sensor_step, adc=args.adc_transfer,
+                                 uart=args.uart_timing, reset_on_open=args.reset_on_open, trace=args.trace, sent=args.sent)
+        if args.write_config:
+            cfg.write(args.write_config)
+            print(json.dumps({"ok": True, "config": str(args.write_config), "fmus": str(fmus)}) if args.json
+                  else f"wrote {args.write_config} (FMUs under {fmus}); run: {vu.BOARD} {args.write_config}")
+            return OK
+        path = cfg.write(Path(tmp) / "board.cfg")
+
+        def ready(board: vu.Board) -> None:
+            print(f"virtual UNO running {args.firmware.name} ({sketch.rate_hz} Hz, {sketch.baud} baud), linked at "
+                  f"{args.link}; Ctrl-C stops, SIGUSR1 resets", file=sys.stderr, flush=True)
+
+        summary = vu.Board(path, on_ready=ready).run(args.link)
+    code = summary.pop("exit")
+    summary.update({"firmware": str(args.firmware), "preset": args.preset, "orientation": orientation,
+                    "schedule": [[t, o] for t, o in schedule], "supply": supply, "seed": args.seed,
+                    "rate_hz": sketch.rate_hz})
+    if code == 3:
+        raise UserError(summary.get("error") or "the virtual UNO refused its input (see above)")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"virtual UNO: {summary.get('simulated_s', 0):.2f} simulated s at x{summary.get('speed', 0):.2f} real time, "
+              f"{summary.get('boots', 0)} boot(s), {summary.get('bytes_sent', 0)} bytes sent (stopped: "
+              f"{summary.get('stopped', '?')})", file=sys.stderr)
+    return OK if code == 0 else FAILED
