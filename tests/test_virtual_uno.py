@@ -309,6 +309,28 @@ def test_a_firmware_that_prints_nothing_is_an_error(tmp_path, boards):
     assert "printed nothing on UART0 within 0.5 simulated s" in b.stderr and "silent.elf" in b.stderr
 
 
+def test_a_host_that_closes_the_port_and_opens_it_again_gets_a_fresh_boot(tmp_path, boards):
+    """The host goes away (its end of the pty closes): the board waits, its time standing still;
+    when a host opens the port again the board resets (DTR) and announces itself again."""
+    cfg = config(tmp_path, speed=0.0)
+    b = boards(cfg)
+    head = announcement(vu.read_sketch())
+    first = read_session(b.link, until_bytes=len(head) + 200)
+    time.sleep(0.3)  # nobody listening
+    fd = os.open(b.link, os.O_RDWR | os.O_NOCTTY)
+    try:
+        second = read_until(fd, lambda d: len(d) >= len(head) + 200)
+    finally:
+        os.close(fd)
+    summary = b.stop()
+    assert first.startswith(head) and second.startswith(head)
+    assert rows(second)[0, 0] < 20  # t_ms from 0 again: a reset, not a resumed stream
+    assert summary["boots"] == 2 and len(boots(cfg.trace)) == 2
+    # the 0.3 s without a host did not run the MCU (as fast as it goes, it would have run about 1 s):
+    # its time is what the two sessions of about 0.13 s each used, and the moments to notice a close
+    assert summary["simulated_s"] < 0.5
+
+
 def test_the_logger_keeps_every_row_when_the_board_goes_away_and_comes_back(tmp_path, boards):
     """The board's process is killed mid-run (its pty vanishes), then started again under the
     same link: the logger reopens it and every row the firmware sent is in the log."""

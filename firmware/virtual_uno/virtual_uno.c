@@ -516,6 +516,17 @@ static int unread_bytes(void)
     return n;
 }
 
+/* Drop what the host left unread when it closed the port (written after it left, or before it read
+ * it): the next host gets a fresh start, as from a USB-serial adapter, not a stale piece of a row. */
+static void discard_unread(void)
+{
+    int fd = open(B.slave, O_RDWR | O_NOCTTY | O_NONBLOCK);
+    if (fd < 0)
+        return;
+    tcflush(fd, TCIFLUSH);
+    close(fd);
+}
+
 /* Write what the sketch sent; 1 when all of it went into the pty. */
 static int flush_out(void)
 {
@@ -796,6 +807,7 @@ int main(int argc, char **argv)
         int present = host_present();
         if (present && !B.host) { /* a host opened the port: DTR resets an UNO */
             B.host = 1;
+            discard_unread();
             if (B.reset_on_open || B.boots == 0)
                 reset_board(B.boots == 0 ? "power-on" : "host opened the port");
             pace_wall = monotonic();
@@ -803,6 +815,7 @@ int main(int argc, char **argv)
         } else if (!present && B.host) {
             B.host = 0;
             B.out_len = 0;
+            discard_unread();
         }
         if (!B.host) {
             usleep(20000); /* nobody listens: the board waits (its time stands still) */
