@@ -234,13 +234,16 @@ def _run_firmware(args) -> int:
             print(f"virtual UNO running {args.firmware.name} ({sketch.rate_hz} Hz, {sketch.baud} baud), linked at "
                   f"{args.link}; Ctrl-C stops, SIGUSR1 resets", file=sys.stderr, flush=True)
 
-        summary = vu.Board(path, on_ready=ready).run(args.link)
+        board = vu.Board(path, on_ready=ready)
+        summary = board.run(args.link)
     code = summary.pop("exit")
     summary.update({"firmware": str(args.firmware), "preset": args.preset, "orientation": orientation,
                     "schedule": [[t, o] for t, o in schedule], "supply": supply, "seed": args.seed,
                     "rate_hz": sketch.rate_hz})
     if code == 3:
-        raise UserError(summary.get("error") or "the virtual UNO refused its input (see above)")
+        raise UserError("; ".join(board.errors) or "the virtual UNO refused its input (see above)")
+    if board.errors:
+        summary["errors"] = board.errors
     if args.json:
         print(json.dumps(summary))
     else:
