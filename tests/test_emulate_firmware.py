@@ -173,3 +173,8 @@ def test_firmware_options_need_firmware_and_a_missing_elf_is_named(tmp_path, cap
     assert main(["emulate", "--firmware", str(tmp_path / "none.elf"), "--link", str(tmp_path / "tty")]) == 3
     err = capsys.readouterr().err
     assert "none.elf" in err and "build.py build" in err and "gcc-avr" in err
+    bad = tmp_path / "bad.elf"
+    bad.write_bytes(b"\x7fELF, but not for an AVR")
+    assert main(["emulate", "--firmware", str(bad), "--link", str(tmp_path / "tty"), "--json"]) == 3
+    out = json.loads(capsys.readouterr().out)
+    assert out["ok"] is False and "bad.elf is not an AVR ELF" in out["error"]
