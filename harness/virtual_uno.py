@@ -241,8 +241,8 @@ def missing_parts(elf: Path) -> list[str]:
     """What the board needs that is not there, each with how to get it (empty: ready)."""
     out = []
     if not BOARD.exists():
-        out.append(f"{BOARD.relative_to(ROOT)} (the virtual UNO: `python3 build.py build` with the Debian packages "
-                   f"simavr and libsimavr-dev)")
+        out.append(f"{BOARD.relative_to(ROOT)} (the virtual UNO: `python3 build.py build` with the Debian package "
+                   f"libsimavr-dev)")
     if not elf.exists():
         out.append(f"{elf} (the firmware: `python3 build.py build` with gcc-avr, avr-libc and arduino-core-avr)")
     for ident in ("GravitySource", "Accelerometer"):

@@ -120,10 +120,11 @@ def test_the_flags_are_the_ide_s_for_the_uno():
 def test_a_missing_toolchain_is_named_and_the_firmware_skipped(monkeypatch, tmp_path, capsys):
     monkeypatch.setenv("PATH", str(tmp_path))  # no avr-gcc, no simavr on it
     monkeypatch.setattr(firmware, "CORE_ROOT", tmp_path / "no-core")
+    monkeypatch.setattr(firmware, "SIMAVR_HEADER", tmp_path / "no-simavr" / "sim_avr.h")
     assert firmware.missing_avr()[0] == "gcc-avr" and "arduino-core-avr" in firmware.missing_avr()
-    assert "simavr" in firmware.missing_simavr()
+    assert firmware.missing_simavr() == ["libsimavr-dev"]
     built = firmware.build()
     out = capsys.readouterr().out
     assert built == {"elf": None, "hex": None, "virtual_uno": None}
-    assert "skipped" in out and "gcc-avr" in out and "arduino-core-avr" in out and "simavr" in out
+    assert "skipped" in out and "gcc-avr" in out and "arduino-core-avr" in out and "libsimavr-dev" in out
     assert "apt-get install gcc-avr avr-libc arduino-core-avr" in out

@@ -18,6 +18,7 @@ Importable (`build(out_dir)`, `build_firmware(...)`, `build_virtual_uno(...)`); 
 """
 from __future__ import annotations
 
+import glob
 import re
 import shutil
 import subprocess
@@ -40,8 +41,9 @@ VARIANT = "standard"
 ARDUINO_VERSION = "10807"  # the core's platform.txt version 1.8.7, as the IDE passes it (runtime.ide.version)
 
 AVR_PACKAGES = ("gcc-avr", "avr-libc", "arduino-core-avr")
-SIMAVR_PACKAGES = ("simavr", "libsimavr-dev")
+SIMAVR_PACKAGES = ("libsimavr-dev",)  # the headers and libsimavr.so (it pulls in libsimavr2 and libelf1)
 SIMAVR_HEADER = Path("/usr/include/simavr/sim_avr.h")
+SIMAVR_LIBS = ("/usr/lib/*/libsimavr.so", "/usr/lib/libsimavr.so")
 
 # platform.txt's recipes (1.8.7), with the IDE's default warning level (-w) for the core
 # and all warnings for the sketch
@@ -75,13 +77,10 @@ def missing_avr() -> list[str]:
 
 
 def missing_simavr() -> list[str]:
-    """The Debian packages the virtual UNO needs that are not installed."""
-    missing = []
-    if shutil.which("simavr") is None:
-        missing.append("simavr")
-    if not SIMAVR_HEADER.exists() or not Path("/usr/include/simavr/parts/uart_pty.h").exists():
-        missing.append("libsimavr-dev")
-    return missing
+    """The Debian packages the virtual UNO needs that are not installed (simavr's own command
+    line tool is not needed: the board links the library)."""
+    lib = any(glob.glob(pattern) for pattern in SIMAVR_LIBS)
+    return [] if SIMAVR_HEADER.exists() and lib else ["libsimavr-dev"]
 
 
 # -- the sketch as the IDE sees it --------------------------------------------------------------
