@@ -557,8 +557,7 @@ static void reset_board(const char *why)
     B.avr->aref = millivolts(B.aref);
     B.boots++;
     B.boot_cycle = total_cycles();
-    B.printed_since_boot = 0;
-    B.out_len = 0; /* what the UART had not sent is gone with the reset */
+    B.printed_since_boot = 0; /* bytes the UART sent before the reset still go to the host */
     if (B.trace_f)
         fprintf(B.trace_f, "boot %d %llu %s\n", B.boots, (unsigned long long)B.boot_cycle, why);
 }
