@@ -109,6 +109,13 @@ def test_noise_off_counts_are_the_adc_transfer_of_the_fmu_voltages(tmp_path, boa
     got = rows(data)
     conv = conversions(cfg.trace)
     assert len(conv) >= 6 * len(got) and len(got) >= 50
+    # the instants: the ADC clock is 16 MHz / 128 (wiring.c's prescaler); sample-and-hold 1.5 ADC clocks
+    # after the start, 13.5 for the first conversion; a conversion takes 13 ADC clocks, the first 25
+    assert conv[0].first and not any(c.first for c in conv[1:])
+    for c in conv:
+        assert c.t_sh * 16e6 == pytest.approx(c.cycle + (13.5 if c.first else 1.5) * 128, abs=0.05)
+    starts = np.array([c.cycle for c in conv])
+    assert starts[1] - starts[0] >= 25 * 128 and np.diff(starts)[1:].min() >= 13 * 128
     # the same native FMUs stepped independently in Python (fmpy) on the same grid
     args = scen.arguments()
     h = cfg.sensor_step
