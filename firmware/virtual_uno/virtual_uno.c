@@ -28,6 +28,9 @@
  * crashed, or printed nothing within `silence` simulated seconds of a reset), 3 bad
  * input (a missing ELF or FMU, a bad config line).
  *
+ * This file is the board (the config, the ADC and UART hooks, the run loop); fmu_chain.c holds
+ * the analog side, pty_port.c the port; vu.h what they share.
+ *
  * Config lines (# starts a comment; every value in SI units):
  *   elf PATH                 the firmware (required)
  *   link PATH                the symlink to the pty's slave (required)
@@ -74,20 +77,14 @@
 #include "sim_elf.h"
 #include "sim_io.h"
 
-#include "fmi2Functions.h"
+#include "vu.h"
 
-#define EXIT_FAILED 1
-#define EXIT_BAD_INPUT 3
-#define MAX_FMUS 8
-#define MAX_VALUES 512
-#define MAX_CONNECT 32
-#define MAX_EVENTS 1024
 #define ADMUX 0x7C
 #define ADCSRA 0x7A
 #define SLICE 4000 /* instructions between looks at the pty and the clock */
 
 /* ---- errors ----------------------------------------------------------------- */
-static void die(int code, const char *fmt, ...)
+void die(int code, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -99,8 +96,7 @@ static void die(int code, const char *fmt, ...)
     exit(code);
 }
 
-/* dst <- src, refusing what does not fit (a silently cut path would open another file) */
-static void copy(char *dst, size_t size, const char *src, const char *what)
+void copy(char *dst, size_t size, const char *src, const char *what)
 {
     size_t n = strlen(src);
     if (n >= size)
@@ -108,49 +104,12 @@ static void copy(char *dst, size_t size, const char *src, const char *what)
     memcpy(dst, src, n + 1);
 }
 
-static double monotonic(void)
+double monotonic(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
-
-/* ---- the FMUs ------------------------------------------------------------------ */
-typedef struct {
-    char name[64];
-    void *lib;
-    fmi2Component c;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2SetupExperimentTYPE *setup;
-    fmi2EnterInitializationModeTYPE *enter_init;
-    fmi2ExitInitializationModeTYPE *exit_init;
-    fmi2SetRealTYPE *set_real;
-    fmi2SetIntegerTYPE *set_int;
-    fmi2SetBooleanTYPE *set_bool;
-    fmi2GetRealTYPE *get_real;
-    fmi2DoStepTYPE *do_step;
-    fmi2TerminateTYPE *terminate;
-    fmi2FreeInstanceTYPE *free_instance;
-} Fmu;
-
-typedef struct {
-    int fmu;
-    char type; /* r, i, b */
-    fmi2ValueReference vr;
-    double value;
-} Start;
-
-typedef struct {
-    int from, to;
-    fmi2ValueReference from_vr, to_vr;
-} Connect;
-
-typedef struct {
-    double t;
-    int fmu;
-    fmi2ValueReference vr;
-    double value;
-} Event;
 
 typedef struct {
     /* settings */
@@ -160,18 +119,6 @@ typedef struct {
     int adc_simavr, uart_simavr, reset_on_open;
     int sweep;
     double sweep_v0, sweep_dv, sweep_vmax;
-    /* the analog side */
-    Fmu fmus[MAX_FMUS];
-    int n_fmus;
-    Start starts[MAX_VALUES];
-    int n_starts;
-    Connect conns[MAX_CONNECT];
-    int n_conns;
-    Event events[MAX_EVENTS];
-    int n_events, next_event;
-    int pin_fmu[8];
-    fmi2ValueReference pin_vr[8];
-    long steps; /* sensor grid points passed: the FMUs are at steps * sensor_step */
     /* the board */
     avr_t *avr;
     avr_adc_t *adc;
@@ -182,8 +129,7 @@ typedef struct {
     int boots;
     FILE *trace_f, *sent_f;
     /* the pty */
-    int master;
-    char slave[256];
+    Pty pty;
     int host;
     unsigned char *out;
     size_t out_len, out_cap;
@@ -198,156 +144,6 @@ static volatile sig_atomic_t stop_signal = 0, reset_request = 0;
 
 static void on_stop(int sig) { stop_signal = sig; }
 static void on_reset(int sig) { (void)sig; reset_request = 1; }
-
-static void fmi_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                       fmi2String message, ...)
-{
-    (void)env;
-    va_list ap;
-    va_start(ap, message);
-    fprintf(stderr, "virtual_uno: %s [%s, status %d]: ", instance ? instance : "?", category ? category : "", (int)status);
-    vfprintf(stderr, message, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-}
-
-static const fmi2CallbackFunctions CALLBACKS = {fmi_logger, calloc, free, NULL, NULL};
-
-static void *sym(Fmu *f, const char *so, const char *name)
-{
-    void *p = dlsym(f->lib, name);
-    if (!p)
-        die(EXIT_BAD_INPUT, "%s (%s) does not export %s", f->name, so, name);
-    return p;
-}
-
-static void check(Fmu *f, fmi2Status s, const char *call, double t)
-{
-    if (s > fmi2Warning)
-        die(EXIT_FAILED, "%s: %s returned status %d at t = %.9g s (see its messages above)", f->name, call, (int)s, t);
-}
-
-static int fmu_index(const char *name, int lineno)
-{
-    for (int i = 0; i < B.n_fmus; i++)
-        if (!strcmp(B.fmus[i].name, name))
-            return i;
-    die(EXIT_BAD_INPUT, "config line %d: no fmu named '%s' (declare it with an 'fmu' line first)", lineno, name);
-    return -1;
-}
-
-static void load_fmu(const char *name, const char *so, const char *guid, const char *uri)
-{
-    if (B.n_fmus == MAX_FMUS)
-        die(EXIT_BAD_INPUT, "more than %d FMUs", MAX_FMUS);
-    Fmu *f = &B.fmus[B.n_fmus];
-    copy(f->name, sizeof f->name, name, "an fmu name");
-    f->lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib)
-        die(EXIT_BAD_INPUT, "cannot load the FMU %s's binary %s: %s", name, so, dlerror());
-    f->instantiate = sym(f, so, "fmi2Instantiate");
-    f->setup = sym(f, so, "fmi2SetupExperiment");
-    f->enter_init = sym(f, so, "fmi2EnterInitializationMode");
-    f->exit_init = sym(f, so, "fmi2ExitInitializationMode");
-    f->set_real = sym(f, so, "fmi2SetReal");
-    f->set_int = sym(f, so, "fmi2SetInteger");
-    f->set_bool = sym(f, so, "fmi2SetBoolean");
-    f->get_real = sym(f, so, "fmi2GetReal");
-    f->do_step = sym(f, so, "fmi2DoStep");
-    f->terminate = sym(f, so, "fmi2Terminate");
-    f->free_instance = sym(f, so, "fmi2FreeInstance");
-    f->c = f->instantiate(name, fmi2CoSimulation, guid, uri, &CALLBACKS, fmi2False, fmi2False);
-    if (!f->c)
-        die(EXIT_BAD_INPUT, "%s: fmi2Instantiate failed (GUID %s, binary %s)", name, guid, so);
-    B.n_fmus++;
-}
-
-static double get_real(int fmu, fmi2ValueReference vr, double t)
-{
-    double v;
-    check(&B.fmus[fmu], B.fmus[fmu].get_real(B.fmus[fmu].c, &vr, 1, &v), "fmi2GetReal", t);
-    return v;
-}
-
-static void set_real(int fmu, fmi2ValueReference vr, double v, double t)
-{
-    check(&B.fmus[fmu], B.fmus[fmu].set_real(B.fmus[fmu].c, &vr, 1, &v), "fmi2SetReal", t);
-}
-
-static void pass_connections_into(int to, double t)
-{
-    for (int i = 0; i < B.n_conns; i++)
-        if (B.conns[i].to == to)
-            set_real(to, B.conns[i].to_vr, get_real(B.conns[i].from, B.conns[i].from_vr, t), t);
-}
-
-/* Each FMU initialised on its upstream neighbours' initial outputs (the chain starts settled). */
-static void init_fmus(void)
-{
-    for (int k = 0; k < B.n_fmus; k++) {
-        Fmu *f = &B.fmus[k];
-        for (int i = 0; i < B.n_starts; i++) {
-            Start *s = &B.starts[i];
-            if (s->fmu != k)
-                continue;
-            fmi2Status st;
-            if (s->type == 'r') {
-                st = f->set_real(f->c, &s->vr, 1, &s->value);
-            } else if (s->type == 'i') {
-                fmi2Integer v = (fmi2Integer)s->value;
-                st = f->set_int(f->c, &s->vr, 1, &v);
-            } else {
-                fmi2Boolean v = s->value != 0.0;
-                st = f->set_bool(f->c, &s->vr, 1, &v);
-            }
-            if (st > fmi2Warning)
-                die(EXIT_BAD_INPUT, "%s: the start value %.17g of value reference %u was refused (see above)", f->name,
-                    s->value, (unsigned)s->vr);
-        }
-        pass_connections_into(k, 0.0);
-        check(f, f->setup(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment", 0.0);
-        check(f, f->enter_init(f->c), "fmi2EnterInitializationMode", 0.0);
-        check(f, f->exit_init(f->c), "fmi2ExitInitializationMode", 0.0);
-    }
-}
-
-static void apply_events(double t)
-{
-    int changed = 0;
-    while (B.next_event < B.n_events && B.events[B.next_event].t <= t + 1e-12) {
-        Event *e = &B.events[B.next_event++];
-        set_real(e->fmu, e->vr, e->value, t);
-        changed = 1;
-    }
-    if (changed) /* a parameter that acts on an output directly: its new value goes down the chain now */
-        for (int k = 0; k < B.n_fmus; k++)
-            pass_connections_into(k, t);
-}
-
-/* The FMUs to the last grid point at or before t. */
-static void advance_sensor(double t)
-{
-    const double h = B.sensor_step;
-    while ((B.steps + 1) * h <= t * (1 + 1e-15)) {
-        double now = B.steps * h;
-        apply_events(now);
-        for (int k = 0; k < B.n_fmus; k++)
-            check(&B.fmus[k], B.fmus[k].do_step(B.fmus[k].c, now, h, fmi2True), "fmi2DoStep", now);
-        B.steps++;
-        for (int k = 0; k < B.n_fmus; k++)
-            pass_connections_into(k, B.steps * h);
-    }
-    apply_events(B.steps * h);
-}
-
-static void free_fmus(void)
-{
-    for (int k = B.n_fmus - 1; k >= 0; k--) {
-        B.fmus[k].terminate(B.fmus[k].c);
-        B.fmus[k].free_instance(B.fmus[k].c);
-    }
-    B.n_fmus = 0;
-}
 
 /* ---- the MCU's time ---------------------------------------------------------------- */
 static uint64_t total_cycles(void) { return B.cycle_base + B.avr->cycle; }
@@ -381,9 +177,8 @@ static void on_adc_trigger(struct avr_irq_t *irq, uint32_t value, void *param)
         double span = B.sweep_vmax - B.sweep_v0;
         long n = span > 0 && B.sweep_dv > 0 ? (long)floor(span / B.sweep_dv) + 1 : 1;
         v = B.sweep_v0 + (B.conversions % n) * B.sweep_dv;
-    } else if (ch < 8 && B.pin_fmu[ch] >= 0) {
-        advance_sensor(t_sh);
-        v = get_real(B.pin_fmu[ch], B.pin_vr[ch], t_sh);
+    } else if (chain_has_pin(ch)) {
+        v = chain_pin_voltage(ch, t_sh);
     }
     long count = -1;
     uint32_t fed;
@@ -455,84 +250,12 @@ static void on_uart_byte(struct avr_irq_t *irq, uint32_t value, void *param)
     B.out[B.out_len++] = (unsigned char)value;
 }
 
-static void make_link(void)
-{
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.%d.tmp", B.link, (int)getpid());
-    unlink(tmp);
-    if (symlink(B.slave, tmp) != 0 || rename(tmp, B.link) != 0)
-        die(EXIT_BAD_INPUT, "cannot create the link %s -> %s: %s", B.link, B.slave, strerror(errno));
-}
-
-static void remove_link(void)
-{
-    char target[300];
-    ssize_t n = readlink(B.link, target, sizeof target - 1);
-    if (n > 0) {
-        target[n] = 0;
-        if (!strcmp(target, B.slave))
-            unlink(B.link);
-    }
-}
-
-static void open_pty(void)
-{
-    int slave;
-    if (openpty(&B.master, &slave, B.slave, NULL, NULL) != 0)
-        die(EXIT_FAILED, "cannot create a pseudo-terminal: %s", strerror(errno));
-    struct termios tio;
-    tcgetattr(slave, &tio);
-    cfmakeraw(&tio); /* bytes pass as the sketch sent them: no CR/LF translation, no echo */
-    cfsetispeed(&tio, B115200);
-    cfsetospeed(&tio, B115200);
-    tcsetattr(slave, TCSANOW, &tio);
-    close(slave); /* POLLHUP on the master now says whether a host has the port open */
-    fcntl(B.master, F_SETFL, fcntl(B.master, F_GETFL) | O_NONBLOCK);
-    make_link();
-}
-
-static int host_present(void)
-{
-    struct pollfd p = {B.master, POLLIN, 0};
-    poll(&p, 1, 0);
-    if ((p.revents & POLLIN) && !(p.revents & POLLHUP)) { /* the host wrote: the sketch ignores input */
-        char junk[256];
-        while (read(B.master, junk, sizeof junk) > 0) {
-        }
-    }
-    return !(p.revents & POLLHUP);
-}
-
-/* Bytes in the pty the host has not read yet (-1: unknown). */
-static int unread_bytes(void)
-{
-    int fd = open(B.slave, O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (fd < 0)
-        return -1;
-    int n = -1;
-    if (ioctl(fd, TIOCINQ, &n) != 0)
-        n = -1;
-    close(fd);
-    return n;
-}
-
-/* Drop what the host left unread when it closed the port (written after it left, or before it read
- * it): the next host gets a fresh start, as from a USB-serial adapter, not a stale piece of a row. */
-static void discard_unread(void)
-{
-    int fd = open(B.slave, O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (fd < 0)
-        return;
-    tcflush(fd, TCIFLUSH);
-    close(fd);
-}
-
 /* Write what the sketch sent; 1 when all of it went into the pty. */
 static int flush_out(void)
 {
     size_t done = 0;
     while (done < B.out_len) {
-        ssize_t n = write(B.master, B.out + done, B.out_len - done);
+        long n = pty_write(&B.pty, B.out + done, B.out_len - done);
         if (n <= 0)
             break; /* the pty is full (the host is not reading) or the host left */
         if (B.sent_f)
@@ -656,45 +379,20 @@ static void read_config(const char *path)
                 die(EXIT_BAD_INPUT, "config %s, line %d: uart '%s': expected datasheet or simavr", path, lineno, a[1]);
         } else if (!strcmp(k, "fmu")) {
             NEED(4);
-            load_fmu(a[1], a[2], a[3], a[4]);
+            chain_load_fmu(a[1], a[2], a[3], a[4]);
         } else if (!strcmp(k, "real") || !strcmp(k, "int") || !strcmp(k, "bool")) {
             NEED(3);
-            if (B.n_starts == MAX_VALUES)
-                die(EXIT_BAD_INPUT, "config %s, line %d: more than %d start values", path, lineno, MAX_VALUES);
-            Start *s = &B.starts[B.n_starts++];
-            s->fmu = fmu_index(a[1], lineno);
-            s->type = k[0];
-            s->vr = (fmi2ValueReference)strtoul(a[2], NULL, 10);
-            s->value = strtod(a[3], NULL);
+            chain_start(a[1], k[0], (fmi2ValueReference)strtoul(a[2], NULL, 10), strtod(a[3], NULL), lineno);
         } else if (!strcmp(k, "connect")) {
             NEED(4);
-            if (B.n_conns == MAX_CONNECT)
-                die(EXIT_BAD_INPUT, "config %s, line %d: more than %d connections", path, lineno, MAX_CONNECT);
-            Connect *c = &B.conns[B.n_conns++];
-            c->from = fmu_index(a[1], lineno);
-            c->from_vr = (fmi2ValueReference)strtoul(a[2], NULL, 10);
-            c->to = fmu_index(a[3], lineno);
-            c->to_vr = (fmi2ValueReference)strtoul(a[4], NULL, 10);
+            chain_connect(a[1], (fmi2ValueReference)strtoul(a[2], NULL, 10), a[3], (fmi2ValueReference)strtoul(a[4], NULL, 10),
+                          lineno);
         } else if (!strcmp(k, "pin")) {
             NEED(3);
-            int ch = atoi(a[1]);
-            if (ch < 0 || ch > 7)
-                die(EXIT_BAD_INPUT, "config %s, line %d: pin %s: expected an analog input 0..7", path, lineno, a[1]);
-            B.pin_fmu[ch] = fmu_index(a[2], lineno);
-            B.pin_vr[ch] = (fmi2ValueReference)strtoul(a[3], NULL, 10);
+            chain_pin(atoi(a[1]), a[2], (fmi2ValueReference)strtoul(a[3], NULL, 10), lineno);
         } else if (!strcmp(k, "at")) {
             NEED(4);
-            if (B.n_events == MAX_EVENTS)
-                die(EXIT_BAD_INPUT, "config %s, line %d: more than %d scheduled changes", path, lineno, MAX_EVENTS);
-            Event *e = &B.events[B.n_events];
-            e->t = strtod(a[1], NULL);
-            if (B.n_events && e->t < B.events[B.n_events - 1].t)
-                die(EXIT_BAD_INPUT, "config %s, line %d: 'at %s' before the previous change: list them in time order",
-                    path, lineno, a[1]);
-            e->fmu = fmu_index(a[2], lineno);
-            e->vr = (fmi2ValueReference)strtoul(a[3], NULL, 10);
-            e->value = strtod(a[4], NULL);
-            B.n_events++;
+            chain_at(strtod(a[1], NULL), a[2], (fmi2ValueReference)strtoul(a[3], NULL, 10), strtod(a[4], NULL), lineno);
         } else if (!strcmp(k, "sweep")) {
             NEED(3);
             B.sweep = 1;
@@ -743,10 +441,9 @@ int main(int argc, char **argv)
     B.sensor_step = 1e-4;
     B.silence = 2.0;
     B.reset_on_open = 1;
-    for (int i = 0; i < 8; i++)
-        B.pin_fmu[i] = -1;
     avr_global_logger_set(simavr_logger);
     read_config(argv[1]);
+    chain_set_step(B.sensor_step);
 
     if (access(B.elf, R_OK) != 0)
         die(EXIT_BAD_INPUT, "the firmware %s: %s (build it with `python3 build.py build`)", B.elf, strerror(errno));
@@ -782,7 +479,7 @@ int main(int argc, char **argv)
     if (B.sent[0] && !(B.sent_f = fopen(B.sent, "wb")))
         die(EXIT_BAD_INPUT, "cannot write %s: %s", B.sent, strerror(errno));
     if (!B.sweep)
-        init_fmus();
+        chain_init();
 
     struct sigaction sa = {0};
     sa.sa_handler = on_stop;
@@ -792,9 +489,9 @@ int main(int argc, char **argv)
     sigaction(SIGUSR1, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
 
-    open_pty();
+    pty_open(&B.pty, B.link);
     fprintf(stderr, "virtual_uno: %s on an emulated %s at %u Hz; UART0 on %s, linked at %s\n", B.elf, B.mcu, B.freq,
-            B.slave, B.link);
+            B.pty.slave, B.link);
     fflush(stderr);
 
     const char *stopped = "duration";
@@ -803,10 +500,10 @@ int main(int argc, char **argv)
     uint64_t end_cycles = B.duration > 0 ? (uint64_t)llround(B.duration * B.freq) : UINT64_MAX;
     int state = cpu_Running;
     while (!stop_signal) {
-        int present = host_present();
+        int present = pty_host_present(&B.pty);
         if (present && !B.host) { /* a host opened the port: DTR resets an UNO */
             B.host = 1;
-            discard_unread();
+            pty_discard(&B.pty);
             if (B.reset_on_open || B.boots == 0)
                 reset_board(B.boots == 0 ? "power-on" : "host opened the port");
             pace_wall = monotonic();
@@ -814,7 +511,7 @@ int main(int argc, char **argv)
         } else if (!present && B.host) {
             B.host = 0;
             B.out_len = 0;
-            discard_unread();
+            pty_discard(&B.pty);
         }
         if (!B.host) {
             usleep(20000); /* nobody listens: the board waits (its time stands still) */
@@ -825,7 +522,7 @@ int main(int argc, char **argv)
             reset_board("reset (SIGUSR1)");
         }
         if (B.out_len && !flush_out()) { /* the host is not reading: hold the MCU until it does */
-            struct pollfd p = {B.master, POLLOUT, 0};
+            struct pollfd p = {B.pty.master, POLLOUT, 0};
             poll(&p, 1, 10);
             continue;
         }
@@ -870,20 +567,19 @@ int main(int argc, char **argv)
      * queue must stay empty for a while after the last write. */
     double deadline = monotonic() + 2.0, last_write = monotonic();
     int quiet = 0;
-    while (monotonic() < deadline && host_present()) {
+    while (monotonic() < deadline && pty_host_present(&B.pty)) {
         if (B.out_len) {
             flush_out();
             last_write = monotonic();
         }
-        int unread = unread_bytes();
+        int unread = pty_unread(&B.pty);
         quiet = (B.out_len == 0 && unread == 0) ? quiet + 1 : 0;
         if (quiet >= 3 && monotonic() - last_write > 0.1)
             break;
         usleep(20000);
     }
-    int unread = host_present() ? unread_bytes() : -1;
-    remove_link();
-    close(B.master);
+    int unread = pty_host_present(&B.pty) ? pty_unread(&B.pty) : -1;
+    pty_close(&B.pty);
     if (B.trace_f)
         fclose(B.trace_f);
     if (B.sent_f)
@@ -896,12 +592,12 @@ int main(int argc, char **argv)
            "\"uart_cycles_per_byte_simavr\": %llu, \"port\": \"%s\", \"link\": \"%s\"}\n",
            code == 0 ? "true" : "false", stopped, simulated, wall, wall_running,
            wall_running > 0 ? simulated / wall_running : 0.0, B.boots, B.conversions,
-           (unsigned long long)B.bytes_emitted, (unsigned long long)B.bytes_sent, unread, B.steps,
-           (unsigned long long)(B.uart ? B.uart->cycles_per_byte : 0), (unsigned long long)B.uart_simavr_cycles, B.slave,
+           (unsigned long long)B.bytes_emitted, (unsigned long long)B.bytes_sent, unread, chain_steps(),
+           (unsigned long long)(B.uart ? B.uart->cycles_per_byte : 0), (unsigned long long)B.uart_simavr_cycles, B.pty.slave,
            B.link);
     fflush(stdout);
     if (!B.sweep)
-        free_fmus();
+        chain_free();
     avr_terminate(B.avr);
     return code;
 }

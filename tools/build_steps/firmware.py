@@ -8,7 +8,7 @@
    -DARDUINO_AVR_UNO -DARDUINO_ARCH_AVR, linked with --gc-sections into
    build/firmware/adxl335_logger.elf, and avr-objcopy -O ihex into .hex (the file a
    user uploads).  The sketch stays the one source: the generated C++ #includes it.
-2. firmware/virtual_uno/virtual_uno.c compiled with gcc against libsimavr into
+2. firmware/virtual_uno/*.c compiled with gcc against libsimavr into
    build/firmware/virtual_uno (see that file).
 
 When the AVR toolchain or simavr is missing, the step says so, names the Debian
@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 SKETCH = ROOT / "firmware" / "adxl335_logger" / "adxl335_logger.ino"
-VIRTUAL_UNO_SRC = ROOT / "firmware" / "virtual_uno" / "virtual_uno.c"
+VIRTUAL_UNO_SRC = ROOT / "firmware" / "virtual_uno"  # virtual_uno.c (the board), fmu_chain.c, pty_port.c, vu.h
 OUT = ROOT / "build" / "firmware"
 
 # Debian's Arduino AVR core and the board it builds for (boards.txt: uno.build.*)
@@ -210,8 +210,9 @@ def build_firmware(sketch: Path = SKETCH, out: Path = OUT, name: str | None = No
 def build_virtual_uno(src: Path = VIRTUAL_UNO_SRC, out: Path = OUT / "virtual_uno") -> Path:
     """gcc: the virtual UNO on libsimavr (the shared library), loading the FMUs at run time (dlopen)."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    cmd = ["gcc", "-std=gnu11", "-O2", "-Wall", "-Wextra", "-Werror", "-I/usr/include/simavr",
-           f"-I{fmi_headers()}", str(src), "-o", str(out),
+    sources = sorted(str(f) for f in Path(src).glob("*.c"))
+    cmd = ["gcc", "-std=gnu11", "-O2", "-Wall", "-Wextra", "-Werror", "-I/usr/include/simavr", f"-I{src}",
+           f"-I{fmi_headers()}", *sources, "-o", str(out),
            "-lsimavr", "-ldl", "-lm", "-lutil"]
     _run(cmd)
     return out
