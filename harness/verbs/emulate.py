@@ -43,7 +43,8 @@ the real firmware:
 --firmware [ELF] runs build/firmware/adxl335_logger.elf (or ELF) on the virtual UNO
 (simavr's ATmega328P, the native GravitySource and Accelerometer FMUs on A0..A2 in the
 MCU's time; docs/virtual_uno.md) instead of the Python copy of the sketch: the rate, baud,
-announcement and reference are the sketch's own.  --supply defaults to the sketch's
+announcement and reference are the sketch's own; --samples N runs N / SAMPLE_RATE_HZ
+simulated seconds (at rates the baud cannot carry, fewer rows).  --supply defaults to the sketch's
 SUPPLY_V; --speed 0 runs as fast as it goes; SIGUSR1 resets the board (as DTR does when a
 host opens the port).  --sent FILE keeps every byte written into the pty, --trace FILE one
 line per conversion; --write-config FILE writes the board's config and exits
