@@ -24,7 +24,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse.ArgumentParser whose usage errors are raised (UsageError), not printed and exited;
     sub-parsers are of the same class (argparse makes them with type(parent))."""
 
-    def error(self, message: str):  # noqa: D102 - argparse's hook
+    def error(self, message: str):  # argparse's hook
         raise UsageError(self, message)
 
 

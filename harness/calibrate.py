@@ -87,7 +87,8 @@ def _agreed(logs: list, key: str, kind, lo, hi, what) -> Optional[float]:
     values = set(found.values())
     if len(values) > 1:
         listing = ", ".join(f"{p}: {v}" for p, v in found.items())
-        raise UserError(f"the logs disagree on {key} ({listing}); calibrate one setup at a time or pass --{key.replace('_', '-')}")
+        raise UserError(f"the logs disagree on {key} ({listing}); calibrate one setup at a time "
+                        f"or pass --{key.replace('_', '-')}")
     return values.pop() if values else None
 
 
@@ -389,7 +390,8 @@ def write_ssv(cal: Calibration, path: Path, logs: Sequence[str]) -> dict:
               f"{len(cal.positions)} static positions in {names}; gravity {st.g_local:.6f} m/s^2 (latitude "
               f"{st.latitude:g} deg, height {st.height:g} m), ADC {st.adc_bits} bits, vref {st.vref:g} V, supply "
               f"{st.supply:g} V. {COUPLING_NOTE}.")
-    text = presets.render_ssv(name, values, sources, f"calibrated device ({len(cal.positions)} positions, base {st.preset})", header)
+    description = f"calibrated device ({len(cal.positions)} positions, base {st.preset})"
+    text = presets.render_ssv(name, values, sources, description, header)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")

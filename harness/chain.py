@@ -157,7 +157,8 @@ class Chain:
                 except FmuError as e:
                     raise UserError(f"{name} ({path.name}): {e}") from None
                 outs = [v for v in inst.md.modelVariables if v.causality == "output"]
-                node = _Node(name, inst, [v.name for v in outs if v.type == "Real"], [v.name for v in outs if v.type == "Integer"])
+                node = _Node(name, inst, [v.name for v in outs if v.type == "Real"],
+                             [v.name for v in outs if v.type == "Integer"])
                 for s, sc, ec in feeds:
                     node.in_vrs.append(inst.vr(ec))
                     node.in_src.append((s, self.nodes[s].real_out.index(sc)))

@@ -22,7 +22,8 @@ from fmu_src.common.variables import AXES
 from . import eq4, logfile, scenario
 from .bands import Band, BandContext, band_margin, open_band
 from .errors import UserError
-from .log_settings import ADC_BITS, DEFAULT_PRESET, LOG_METADATA, SUPPLY, VREF, Sources, device_preset, metadata_line, metadata_number
+from .log_settings import (ADC_BITS, DEFAULT_PRESET, LOG_METADATA, SUPPLY, VREF, Sources, device_preset, metadata_line,
+                           metadata_number)
 from .montecarlo import MonteCarloSettings
 from .scenario import Scenario
 from .summary import stats

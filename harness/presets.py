@@ -148,7 +148,10 @@ def names() -> list[str]:
     """Every preset, sorted by component (Accelerometer, GravitySource, ArduinoADC), a *_typical first, then by name."""
     order = {c: i for i, c in enumerate(COMPONENTS)}
     found = [load(n) for n in _files()]
-    key = lambda p: (order.get(p.component, len(order)), not p.name.endswith("_typical"), p.name)  # noqa: E731
+
+    def key(p: Preset) -> tuple:
+        return order.get(p.component, len(order)), not p.name.endswith("_typical"), p.name
+
     return [p.name for p in sorted(found, key=key)]
 
 

@@ -30,7 +30,8 @@ PROGRESS_STEPS = 40_000  # a progress bar from here on: a few seconds of bench
 def load(name: str, component: str):
     """A preset that must belong to `component` (Accelerometer, GravitySource, ArduinoADC)."""
     if name not in presets.names():
-        raise UserError(f"unknown {component} preset {name!r}; known: {', '.join(names(component))} (files in {presets.PRESET_DIR})")
+        raise UserError(f"unknown {component} preset {name!r}; known: {', '.join(names(component))} "
+                        f"(files in {presets.PRESET_DIR})")
     p = presets.load(name)
     if p.component != component:
         raise UserError(f"preset {name!r} is for the {p.component}; expected {_an(component)} {component} preset: "

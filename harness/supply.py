@@ -98,7 +98,8 @@ def estimate_supply(
         if v is not None:
             systematic[label] = v
     if value is None:
-        return SupplyEstimate(None, None, roots, {}, systematic, target, "no supply makes the reading's magnitude equal local gravity")
+        return SupplyEstimate(None, None, roots, {}, systematic, target,
+                              "no supply makes the reading's magnitude equal local gravity")
     contributions = {}
     delta = 0.01  # counts; the solution is smooth, far from a double root in any real reading
     for i, a in enumerate(AXES[: len(mean_counts)]):

@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from harness.fmu import Instance, fmu_path  # noqa: E402  (after the path is set)
+from harness.fmu import Instance, fmu_path  # noqa: E402  (after sys.path has this checkout)
 
 
 def _instances(path: Path, default_name: str):

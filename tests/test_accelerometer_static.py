@@ -84,7 +84,8 @@ def test_ratiometric_supply(accelerometer, vs):
 
 def test_temperature_coefficients(accelerometer):
     p = typical()
-    p.update(tc_sensitivity_x=1e-4, tc_sensitivity_y=-1e-4, tc_sensitivity_z=2e-4, tc_bias_x=1e-3, tc_bias_y=-1e-3, tc_bias_z=5e-4)
+    p.update(tc_sensitivity_x=1e-4, tc_sensitivity_y=-1e-4, tc_sensitivity_z=2e-4,
+             tc_bias_x=1e-3, tc_bias_y=-1e-3, tc_bias_z=5e-4)
     for T in (-40.0, 25.0, 85.0):
         expected_a, expected_v = settled_reading(p, (0, 0, 1), T=T)
         out = settled(accelerometer, p, (0, 0, 1), temperature=T)

@@ -262,7 +262,8 @@ def test_agreeing_axes_give_one_supply_estimate(tmp_path, capsys):
     assert calibrate.student_t_quantile(math.erf(3 / math.sqrt(2)), math.inf) == pytest.approx(3.0, abs=1e-9)
     # the rule itself: 3 sigma of the difference
     E = calibrate.Estimate
-    assert calibrate.supply_disagreement({"x": E(3.3002, 1e-4), "y": E(3.3001, 1e-4), "z": E(3.6001, 1e-4)})[0] in (("x", "z"), ("y", "z"))
+    worst = calibrate.supply_disagreement({"x": E(3.3002, 1e-4), "y": E(3.3001, 1e-4), "z": E(3.6001, 1e-4)})
+    assert worst[0] in (("x", "z"), ("y", "z"))
     assert calibrate.supply_disagreement({"x": E(3.30, 0.01), "y": E(3.34, 0.01)}) is None  # 2.8 sigma
     assert calibrate.supply_disagreement({"x": E(3.30, 0.01), "y": E(3.35, 0.01)}) is not None  # 3.5 sigma
     assert calibrate.supply_disagreement({"x": E(3.3, 0.0), "y": E(3.3, 0.0)}) is None

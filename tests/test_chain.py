@@ -50,7 +50,9 @@ def hand_counts(volts, bits=10, vref=5.0) -> list[int]:
 
 def mean_floor(mu: float, sigma: float) -> float:
     """E[floor(mu + sigma Z)], Z ~ N(0, 1), summed over the codes within 12 sigma."""
-    cdf = lambda x: 0.5 * (1 + math.erf((x - mu) / (sigma * math.sqrt(2))))  # noqa: E731
+    def cdf(x: float) -> float:
+        return 0.5 * (1 + math.erf((x - mu) / (sigma * math.sqrt(2))))
+
     ks = range(math.floor(mu - 12 * sigma) - 1, math.floor(mu + 12 * sigma) + 2)
     return sum(k * (cdf(k + 1) - cdf(k)) for k in ks)
 
@@ -102,7 +104,8 @@ def test_each_accelerometer_preset_loads_and_runs_as_computed_by_hand(name, orie
 
 def test_the_paper_preset_reads_what_eq3_gives_not_the_papers_summary():
     """PAPER.md: with eq. 3 and its table taken literally, X about 0.95 g and Z about 2.93 g."""
-    r = chain.simulate({"seed": 1, **presets.load("ADXL335_paper").values, **QUIET}, "Kyiv_paper", IDEAL_ADC, duration=0.2, rate=100.0)
+    r = chain.simulate({"seed": 1, **presets.load("ADXL335_paper").values, **QUIET}, "Kyiv_paper", IDEAL_ADC,
+                       duration=0.2, rate=100.0)
     assert np.mean(r["ax_out"]) == pytest.approx(0.95, abs=0.01)
     assert np.mean(r["az_out"]) == pytest.approx(2.93, abs=0.01)
 

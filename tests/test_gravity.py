@@ -79,7 +79,8 @@ def test_general_orientation_is_the_rotated_vertical(gravity, roll, pitch, yaw):
     ax, ay, az, g = inst.get("ax", "ay", "az", "g_local")
     # R = Rz(yaw) Ry(pitch) Rx(roll) maps sensor to world; the sensor sees R^T (0, 0, g)
     r, p = math.radians(roll), math.radians(pitch)
-    assert (ax, ay, az) == pytest.approx((-g * math.sin(p), g * math.cos(p) * math.sin(r), g * math.cos(p) * math.cos(r)), abs=1e-12)
+    expected = (-g * math.sin(p), g * math.cos(p) * math.sin(r), g * math.cos(p) * math.cos(r))
+    assert (ax, ay, az) == pytest.approx(expected, abs=1e-12)
     assert math.sqrt(ax * ax + ay * ay + az * az) == pytest.approx(g, rel=1e-14)
 
 

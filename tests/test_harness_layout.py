@@ -133,7 +133,10 @@ def test_one_home_for_g_n_and_the_axes():
             if path == home:
                 continue
             for node in ast.parse(path.read_text(encoding="utf-8")).body:
-                targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+                if isinstance(node, ast.Assign):
+                    targets = node.targets
+                else:
+                    targets = [node.target] if isinstance(node, ast.AnnAssign) else []
                 for t in targets:
                     if isinstance(t, ast.Name) and t.id in ("G_N", "AXES"):
                         copies.append(f"{path.relative_to(ROOT)}:{node.lineno} {t.id}")

@@ -223,7 +223,8 @@ tricky = st.sampled_from(["", " ", "nan", "inf", "-inf", "1e999", "1_0", "٣", "
                           "-1", "0" * 40 + "1", "9" * 5000, "#", "x", "\x00", "Ⅻ"])
 field = st.one_of(tricky, st.integers(-5, 5000).map(str), st.floats(allow_nan=True, allow_infinity=True).map(repr),
                   st.text(max_size=6))
-columns_st = st.sampled_from([COLS, COLS_O, ["t_ms", "x", "y", "z"], ["x", "y", "z", "t_s"], ["orientation", "t_s", "z", "y", "x"]])
+columns_st = st.sampled_from([COLS, COLS_O, ["t_ms", "x", "y", "z"], ["x", "y", "z", "t_s"],
+                              ["orientation", "t_s", "z", "y", "x"]])
 
 
 @settings(max_examples=600, deadline=None)

@@ -18,7 +18,8 @@ from native_helpers import have, native, vectors
 pytestmark = pytest.mark.skipif(not (have("gcc") and have("cmake")), reason="fmpy compile needs cmake and a C compiler")
 
 
-@pytest.mark.parametrize("model,scenario", [("Accelerometer", "step_noisy"), ("GravitySource", "orientations"), ("ArduinoADC", "noisy")])
+@pytest.mark.parametrize("model,scenario",
+                         [("Accelerometer", "step_noisy"), ("GravitySource", "orientations"), ("ArduinoADC", "noisy")])
 def test_fmpy_compile_rebuilds_an_identical_fmu(tmp_path, model, scenario):
     fmu = tmp_path / f"{model}.fmu"
     with zipfile.ZipFile(native(model)) as zin, zipfile.ZipFile(fmu, "w") as zout:

@@ -92,7 +92,9 @@ def test_messages_name_the_variable_value_and_range():
 
 
 def test_percent_in_instance_name_is_escaped_the_same():
-    action = lambda i: (i.set(ax_in=math.nan), _step(i))  # noqa: E731
+    def action(i):
+        return i.set(ax_in=math.nan), _step(i)
+
     py = _outcome(pythonfmu("Accelerometer"), {}, action, name="100%s")
     c = _outcome(native("Accelerometer"), {}, action, name="100%s")
     assert c == py and "100%%s" in c[1][0]
@@ -199,7 +201,8 @@ def _trace(inst, n, t0):
 
 def test_state_get_set_serialize_replays_exactly():
     start = {"az_in": 9.80665, "seed": 5, "noise_density_x": 1e-3}
-    with Instance(native("Accelerometer"), name="a", start=start) as a, Instance(pythonfmu("Accelerometer"), name="p", start=start) as p:
+    with (Instance(native("Accelerometer"), name="a", start=start) as a,
+          Instance(pythonfmu("Accelerometer"), name="p", start=start) as p):
         _, t = _trace(a, 30, 0.0)
         _trace(p, 30, 0.0)
         state = a.get_state()
@@ -321,11 +324,13 @@ def test_values_in_messages_are_pythons_repr():
         for x in tricky + randoms:
             with pytest.raises(FmuError) as e:
                 inst.set(bias_x=x)
-            assert e.value.messages == [f"Accelerometer 'r': bias_x = {x!r} is out of range (valid: >= -100 and <= 100 g); keeps 0.0"]
+            assert e.value.messages == [
+                f"Accelerometer 'r': bias_x = {x!r} is out of range (valid: >= -100 and <= 100 g); keeps 0.0"]
             inst.set_state(saved)
         small = [-5e-324, -1e-05, -0.0001, -0.00012345, -1.0, -2.5e-310] + [-abs(x) * 1e-200 for x in randoms[:100]]
         for x in small:  # negative: below bandwidth_x's exclusive minimum 0, tiny exponents too
             with pytest.raises(FmuError) as e:
                 inst.set(bandwidth_x=x)
-            assert e.value.messages == [f"Accelerometer 'r': bandwidth_x = {x!r} is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"]
+            assert e.value.messages == [
+                f"Accelerometer 'r': bandwidth_x = {x!r} is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"]
             inst.set_state(saved)

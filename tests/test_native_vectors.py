@@ -99,5 +99,6 @@ def test_fused_multiply_add_would_be_caught(tmp_path):
     got = mv.run(fused, vec)
     assert got != vec.expected
     # ... and the difference is rounding, not a bug: a few ulps
-    worst = max(abs(float(a) - float(b)) / max(abs(float(b)), 1e-300) for g, w in zip(got, vec.expected) for a, b in zip(g[1:], w[1:]))
+    worst = max(abs(float(a) - float(b)) / max(abs(float(b)), 1e-300)
+                for g, w in zip(got, vec.expected) for a, b in zip(g[1:], w[1:]))
     assert 0.0 < worst < 1e-12 and math.isfinite(worst)

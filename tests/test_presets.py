@@ -137,7 +137,8 @@ def test_gravity_presets():
     assert abs(normal_gravity(**{k: paper[k] for k in keys}) - 9.8106) < 1e-4
     # Kyiv's real latitude and height: a little more gravity for the latitude, less for the height
     g_kyiv = normal_gravity(**{k: kyiv[k] for k in keys})
-    assert g_kyiv == pytest.approx(normal_gravity(50.45, 0.0, 9.780327, 0.0053024, 5.8e-6, 3.086e-6) - 3.086e-6 * 179.0, abs=1e-12)
+    by_hand = normal_gravity(50.45, 0.0, 9.780327, 0.0053024, 5.8e-6, 3.086e-6) - 3.086e-6 * 179.0
+    assert g_kyiv == pytest.approx(by_hand, abs=1e-12)
 
 
 def test_adc_preset():
@@ -159,7 +160,8 @@ def test_docs_table_is_up_to_date():
          b'<ssv:Parameters><ssv:Parameter name="k"><ssv:Real value="abc"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>',
          "parameter 'k': Real value 'abc'"),
         (b'<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="p">'
-         b'<ssv:Parameters><ssv:Parameter name="k"><ssv:Boolean value="yes"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>',
+         b'<ssv:Parameters><ssv:Parameter name="k"><ssv:Boolean value="yes"/></ssv:Parameter></ssv:Parameters>'
+         b'</ssv:ParameterSet>',
          "Boolean value 'yes'"),
     ],
 )

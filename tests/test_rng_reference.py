@@ -29,7 +29,8 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc is need
 
 def _compile(tmp: Path, source: Path, name: str) -> Path:
     exe = tmp / name
-    cmd = ["gcc", "-std=c11", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", f"-I{COMMON}", str(source), "-o", str(exe), "-lm"]
+    cmd = ["gcc", "-std=c11", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", f"-I{COMMON}", str(source),
+           "-o", str(exe), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return exe
 

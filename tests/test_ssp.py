@@ -31,7 +31,8 @@ def test_layout_ssd_at_the_root_fmus_and_parameter_sets_under_resources(ssp):
             assert z.read(f"resources/{f}.fmu") == (BUILD / f"{f}.fmu").read_bytes()
         for name in presets.names():
             assert z.read(f"resources/{name}.ssv") == presets.load(name).path.read_bytes()
-    assert names == {"SystemStructure.ssd", *(f"resources/{f}.fmu" for f in FMUS), *(f"resources/{n}.ssv" for n in presets.names())}
+    assert names == {"SystemStructure.ssd", *(f"resources/{f}.fmu" for f in FMUS),
+                     *(f"resources/{n}.ssv" for n in presets.names())}
 
 
 def test_valid_against_the_ssp_schemas_and_consistent(ssp):
@@ -48,9 +49,11 @@ def test_wiring_gravity_to_accelerometer_to_adc_and_no_boundary_connectors():
     assert sorted(ssp_pack.connections()) == sorted(want)
     comps = ssp_pack.components()
     assert {n: c["source"] for n, c in comps.items()} == {
-        "gravity": "resources/GravitySource.fmu", "accelerometer": "resources/Accelerometer.fmu", "adc": "resources/ArduinoADC.fmu"}
+        "gravity": "resources/GravitySource.fmu", "accelerometer": "resources/Accelerometer.fmu",
+        "adc": "resources/ArduinoADC.fmu"}
     assert {n: c["bindings"] for n, c in comps.items()} == {
-        "gravity": ["resources/Kyiv.ssv"], "accelerometer": ["resources/ADXL335_typical.ssv"], "adc": ["resources/ArduinoUNO.ssv"]}
+        "gravity": ["resources/Kyiv.ssv"], "accelerometer": ["resources/ADXL335_typical.ssv"],
+        "adc": ["resources/ArduinoUNO.ssv"]}
 
 
 def test_every_output_of_the_fmus_is_a_connector(ssp):
@@ -90,7 +93,8 @@ def _with_ssd(tmp_path, text: str):
 @pytest.mark.parametrize(
     "old,new,why",
     [
-        ('<ssd:Connector name="x_counts" kind="output"><ssc:Integer/>', '<ssd:Connector name="x_counts" kind="output"><ssc:Real/>',
+        ('<ssd:Connector name="x_counts" kind="output"><ssc:Integer/>',
+         '<ssd:Connector name="x_counts" kind="output"><ssc:Real/>',
          "adc.x_counts is output Real, the FMU's variable is output Integer"),
         ('<ssd:Connector name="g_local" kind="output">', '<ssd:Connector name="g_lokal" kind="output">', "gravity.g_lokal"),
         ('source="resources/Kyiv.ssv"', 'source="resources/Lviv.ssv"', "resources/Lviv.ssv"),

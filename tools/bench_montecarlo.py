@@ -26,7 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from harness import montecarlo as mc  # noqa: E402
+from harness import montecarlo as mc  # noqa: E402  (after sys.path has this checkout)
 from harness.scenario import Scenario, default_adc  # noqa: E402
 
 

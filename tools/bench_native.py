@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from harness import chain  # noqa: E402
+from harness import chain  # noqa: E402  (after sys.path has this checkout)
 
 PRESETS = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO"}
 
@@ -176,12 +176,15 @@ def format_report(r: dict) -> str:
         lines.append("")
         lines.append("fmi2DoStep alone (the Accelerometer; ctypes: a Python master's bare call; C loop: no Python at all)")
         ct = r["ctypes_us"]
-        lines.append(f"  through ctypes: pythonfmu {ct['pythonfmu']:.2f} us, native {ct['native']:.2f} us (mostly the ctypes call)")
+        lines.append(f"  through ctypes: pythonfmu {ct['pythonfmu']:.2f} us, native {ct['native']:.2f} us "
+                     "(mostly the ctypes call)")
         for model, c in r["c_loop"].items():
-            lines.append(f"  C loop, native {model:<14} doStep {c['doStep_ns']:7.1f} ns   set+step+get {c['set_step_get_ns']:7.1f} ns")
+            lines.append(f"  C loop, native {model:<14} doStep {c['doStep_ns']:7.1f} ns   "
+                         f"set+step+get {c['set_step_get_ns']:7.1f} ns")
         own = ct["pythonfmu"] - ct["native"]
+        c_ns = r["c_loop"]["Accelerometer"]["doStep_ns"]
         lines.append(f"  native / pythonfmu Accelerometer doStep, each FMU's own cost: "
-                     f"{r['c_loop']['Accelerometer']['doStep_ns'] / 1000:.3f} / {own:.2f} us = 1/{1000 * own / r['c_loop']['Accelerometer']['doStep_ns']:.0f}")
+                     f"{c_ns / 1000:.3f} / {own:.2f} us = 1/{1000 * own / c_ns:.0f}")
     return "\n".join(lines)
 
 

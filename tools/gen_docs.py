@@ -8,7 +8,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 sys.path.insert(0, str(ROOT))  # run as a script from anywhere: fmu_src is the repository's
-from fmu_src.common.doc_table import markdown  # noqa: E402  (after the path is set)
+from fmu_src.common.doc_table import markdown  # noqa: E402  (after sys.path has this checkout)
 from fmu_src.models import PRODUCT_FIRST  # noqa: E402
 
 HEADER = """# FMU interfaces

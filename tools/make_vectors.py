@@ -273,7 +273,8 @@ def accelerometer_vectors() -> list[Vector]:
         return (1.0, -1.0, g, 25.0, 3.0, False,
                 50.0 if k < 60 else 400.0, 0.3 if k < 100 else 0.33, k < 140 or k >= 170, 300e-6 if k < 120 else 1e-3)
 
-    vecs.append(_accel("retune", "tunable parameters changed in step mode: bandwidth_x, sensitivity_y, noise on/off, noise_density_z",
+    vecs.append(_accel("retune",
+                       "tunable parameters changed in step mode: bandwidth_x, sensitivity_y, noise on/off, noise_density_z",
                        {}, retune, 200, 0.001, extra=("bandwidth_x", "sensitivity_y", "noise_enabled", "noise_density_z")))
 
     def two(k, t):

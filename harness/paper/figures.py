@@ -101,11 +101,12 @@ def supply_curve(counts: list, vref: float, bits: int, s_ref: float, vs_ref: flo
         if estimate is not None:
             if uncertainty:
                 ax.axvspan(estimate - uncertainty, estimate + uncertainty, color=est_color, alpha=0.3, zorder=0)
-            ax.axvline(estimate, color=est_color, lw=1.2,
-                       label=(f"estimate {estimate:.3f}" + (f" +/- {uncertainty:.3f}" if uncertainty else "") + " V") if first else None)
+            label = f"estimate {estimate:.3f}" + (f" +/- {uncertainty:.3f}" if uncertainty else "") + " V"
+            ax.axvline(estimate, color=est_color, lw=1.2, label=label if first else None)
         for r in roots:
             if estimate is None or abs(r - estimate) > 1e-9:
-                ax.axvline(r, color=est_color, lw=1, ls=":", label=f"rejected root {r:.3f} V (farther from gravity)" if first else None)
+                ax.axvline(r, color=est_color, lw=1, ls=":",
+                           label=f"rejected root {r:.3f} V (farther from gravity)" if first else None)
         ax.grid(alpha=0.3)
     top.set_ylabel("|reading| (g)")
     top.legend(fontsize=8)
@@ -132,7 +133,8 @@ def paper_figures(study) -> dict:
             vr.series, out / f"fig4_{vr.variant.key}.png",
             f"{study.duration:g} s at {study.rate:g} Hz: {vr.variant.accelerometer} on {vr.variant.gravity}, "
             f"Vs = {vr.variant.supply:g} V, board level, z up ({vr.variant.label})",
-            to_counts=counts_transform(vr.variant.supply, v["sensitivity_nominal"], v["supply_reference"], adc["vref"], adc["bits"]),
+            to_counts=counts_transform(vr.variant.supply, v["sensitivity_nominal"], v["supply_reference"], adc["vref"],
+                                       adc["bits"]),
             reference=ref, reference_label="the paper's Fig. 4 range",
         )
     entries = []
@@ -158,7 +160,8 @@ def paper_figures(study) -> dict:
         figs["figure_supply"] = supply_curve(
             [study.counts[a] for a in AXES], adc["vref"], adc["bits"], vals["sensitivity_nominal"], vals["supply_reference"],
             g0.supply.target_g, g0.supply.value, g0.supply.uncertainty, out / "supply_estimate.png",
-            f"The paper's counts ({study.counts['x']}, {study.counts['y']}, {study.counts['z']}) read under the ratiometric model",
+            f"The paper's counts ({study.counts['x']}, {study.counts['y']}, {study.counts['z']}) "
+            "read under the ratiometric model",
             assumed=adc["supply"], roots=tuple(g0.supply.roots), systematic=tuple(g0.supply.systematic.values()),
         )
     return figs

@@ -166,10 +166,10 @@ def render(study: Study) -> str:
     add("")
     missing = [f"Table {r['table']} {r['axis'].upper()}" for r in study.error_rows
                if r["reproduces_rel_model"] == "no" and r["reproduces_rel_measurement"] == "no"]
+    repeats = all(t.error_pct["x"] == t.error_pct["y"] for t in TABLES)
     add(f"Verdict: the paper's error is **{ev['formula']}** ({ev['score'][ev['best']]} of {ev['cells']} cells). "
         + (f"Neither definition gives {', '.join(missing)}: those printed errors do not follow from the printed "
-           "values" + (" (in both tables X's printed error repeats Y's)." if all(t.error_pct["x"] == t.error_pct["y"] for t in TABLES)
-                        else ".") if missing else ""))
+           "values" + (" (in both tables X's printed error repeats Y's)." if repeats else ".") if missing else ""))
     add("")
 
     # -- 4 simulation -----------------------------------------------------------------------------

@@ -143,7 +143,8 @@ def read_paper_log() -> tuple[dict, dict]:
     log = logfile.read(PAPER_LOG)
     (row,) = log.rows
     m = log.metadata
-    return {a: getattr(row, a) for a in AXES}, {"vref": float(m["vref"]), "bits": int(m["adc_bits"]), "supply": float(m["supply"])}
+    adc = {"vref": float(m["vref"]), "bits": int(m["adc_bits"]), "supply": float(m["supply"])}
+    return {a: getattr(row, a) for a in AXES}, adc
 
 
 def gravity_section(fmu_values: dict) -> list[dict]:

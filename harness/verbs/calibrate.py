@@ -48,9 +48,11 @@ the written parameters and its mean counts compared with the log's.
 def add_arguments(p) -> None:
     p.add_argument("logs", metavar="LOG", nargs="+", help="static logs (MODEL.md log format)")
     p.add_argument("--out", type=Path, help="write the calibrated parameter set here (an SSP .ssv)")
-    p.add_argument("--preset", help="base Accelerometer preset for what is not fitted (default: the logs' device, else ADXL335_typical)")
+    p.add_argument("--preset",
+                   help="base Accelerometer preset for what is not fitted (default: the logs' device, else ADXL335_typical)")
     p.add_argument("--gravity", help="gravity preset of the site (default: the logs' `gravity` metadata, else Kyiv)")
-    p.add_argument("--latitude", type=float, help="site latitude in degrees (default: the logs' metadata, else the gravity preset's)")
+    p.add_argument("--latitude", type=float,
+                   help="site latitude in degrees (default: the logs' metadata, else the gravity preset's)")
     p.add_argument("--height", type=float, help="site height in metres (default: the logs' metadata, else the gravity preset's)")
     p.add_argument("--supply", type=float, help="accelerometer supply in V (default: the logs' `supply`, else 3.0)")
     p.add_argument("--adc-bits", type=int, help="ADC resolution (default: the logs' `adc_bits`, else 10)")
@@ -59,7 +61,8 @@ def add_arguments(p) -> None:
     p.add_argument("--skip", type=float, default=0.0, metavar="SECONDS",
                    help="drop the first SECONDS of every position (handling, settling; default 0)")
     p.add_argument("--magnitude-tolerance", type=float, default=cal_mod.MAGNITUDE_TOLERANCE, metavar="G",
-                   help=f"refuse a position whose |reading| is further than G from local gravity (default {cal_mod.MAGNITUDE_TOLERANCE:g})")
+                   help="refuse a position whose |reading| is further than G from local gravity "
+                        f"(default {cal_mod.MAGNITUDE_TOLERANCE:g})")
     p.add_argument("--adc", help="ADC preset for the re-simulation (default: the ADC preset, with the logs' bits and vref)")
     p.add_argument("--no-verify", action="store_true", help="skip re-simulating the positions through the FMU chain")
     p.add_argument("--verify-duration", type=float, default=5.0, help="simulated seconds per position (default 5)")
@@ -78,10 +81,12 @@ def render(c: cal_mod.Calibration, out, checks) -> str:
     st = c.settings
     src = st.sources
     lines = [
-        f"{len(c.positions)} positions from {len({p.log for p in c.positions})} log(s); base preset {st.preset} [{src['preset']}]",
+        f"{len(c.positions)} positions from {len({p.log for p in c.positions})} log(s); "
+        f"base preset {st.preset} [{src['preset']}]",
         f"site: latitude {st.latitude:g} deg [{src['latitude']}], height {st.height:g} m [{src['height']}], "
         f"g_local {st.g_local:.6f} m/s^2 = {st.g_local / G_N:.6f} g (GRS 1980, gravity preset {st.gravity})",
-        f"ADC {st.adc_bits} bits [{src['adc_bits']}], vref {st.vref:g} V [{src['vref']}]; supply {st.supply:g} V [{src['supply']}]",
+        f"ADC {st.adc_bits} bits [{src['adc_bits']}], vref {st.vref:g} V [{src['vref']}]; "
+        f"supply {st.supply:g} V [{src['supply']}]",
         "",
         "fit per axis (estimate +- standard error):",
     ]
@@ -158,6 +163,7 @@ def run(args) -> int:
     else:
         print(render(c, args.out, checks))
     if args.check and reproduced is False:
-        print(f"check failed: a re-simulated mean is more than {cal_mod.VERIFY_TOLERANCE:g} count from the log's", file=sys.stderr)
+        print(f"check failed: a re-simulated mean is more than {cal_mod.VERIFY_TOLERANCE:g} count from the log's",
+              file=sys.stderr)
         return FAILED
     return OK

@@ -39,7 +39,8 @@ same margin).  The supply estimate solves
 |a(Vs)| = g_local/g_n under the ratiometric model (zero g at Vs/2, sensitivity
 S Vs/Vs_ref); its uncertainty comes from each mean's scatter and its
 quantisation: 1/sqrt(12) LSB for one reading or undithered counts (std < 0.5
-LSB: every row rounds alike), (1/sqrt(12))/sqrt(n) for a mean of n dithered rows.  Bad lines are listed with their line numbers and skipped
+LSB: every row rounds alike), (1/sqrt(12))/sqrt(n) for a mean of n dithered
+rows.  Bad lines are listed with their line numbers and skipped
 (a row whose orientation is not a known name is one).  Warnings on stderr (and
 "warnings" in --json): a `device` that names no preset, a metadata orientation
 that the orientation column contradicts, rows at the ADC rails (0 or 2^N - 1:
@@ -127,8 +128,9 @@ def render(c: cmp.Comparison) -> str:
             else:
                 unc = f" +/- {se.uncertainty:.2g}" if se.uncertainty is not None else ""
                 other = [r for r in se.roots if abs(r - se.value) > 1e-9]
+                farther = f"; the other root, {other[0]:.3f} V, points farther from gravity" if other else ""
                 out.append(f"supply that makes |reading| = local gravity (ratiometric): {se.value:.4f}{unc} V (1 sigma: "
-                           "count scatter and quantisation)" + (f"; the other root, {other[0]:.3f} V, points farther from gravity" if other else ""))
+                           "count scatter and quantisation)" + farther)
                 if se.quantisation:
                     out.append("  quantisation per mean: " + _quantisation_text(se.quantisation, g))
                 for label, v in se.systematic.items():

@@ -43,7 +43,8 @@ def _float_list(text: str) -> list[float]:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--link", required=True, type=Path, help="path of the symlink to the pseudo-terminal (the port to give the host)")
+    p.add_argument("--link", required=True, type=Path,
+                   help="path of the symlink to the pseudo-terminal (the port to give the host)")
     g = p.add_argument_group("the simulated bench")
     g.add_argument("--preset", default="ADXL335_typical", help="Accelerometer preset (default ADXL335_typical)")
     g.add_argument("--gravity", default="Kyiv", help="gravity preset (default Kyiv)")
@@ -51,7 +52,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--supply", type=float, default=3.0, help="accelerometer supply in V (default 3.0)")
     g.add_argument("--adc", help="ArduinoADC preset (default: the UNO's)")
     g.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
-    g.add_argument("--rate", type=float, default=em.DEFAULT_RATE_HZ, help=f"samples per second, the sketch's SAMPLE_RATE_HZ (default {em.DEFAULT_RATE_HZ})")
+    g.add_argument("--rate", type=float, default=em.DEFAULT_RATE_HZ,
+                   help=f"samples per second, the sketch's SAMPLE_RATE_HZ (default {em.DEFAULT_RATE_HZ})")
     g.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
     s = p.add_argument_group("streaming")
     s.add_argument("--speed", type=float, default=1.0, help="run this many times faster than real time (default 1)")
@@ -60,15 +62,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     stop.add_argument("--duration", type=float, help="stop after S simulated seconds of rows")
     s.add_argument("--baud", type=int, default=em.DEFAULT_BAUD, help=f"the pty's nominal baud rate (default {em.DEFAULT_BAUD})")
     s.add_argument("--device", help="what '# device:' announces (default: the preset name, which compare maps back)")
-    s.add_argument("--boot-delay", type=float, default=1.0, help="seconds from the host opening the port to the announcement (default 1)")
+    s.add_argument("--boot-delay", type=float, default=1.0,
+                   help="seconds from the host opening the port to the announcement (default 1)")
     s.add_argument("--no-reset-on-open", dest="reset_on_open", action="store_false",
-                   help="keep streaming when a host opens the port (a board with DTR reset disabled): no announcement, the host joins mid-line")
+                   help="keep streaming when a host opens the port (a board with DTR reset disabled): no announcement, "
+                        "the host joins mid-line")
     s.add_argument("--record", type=Path, help="write every line sent to FILE (JSON lines)")
     f = p.add_argument_group("fault injection")
     f.add_argument("--garbage", type=float, default=0.0, metavar="P", help="probability of a garbage line before each row")
     f.add_argument("--split", type=float, default=0.0, metavar="P", help="probability that a row goes out in two writes")
     f.add_argument("--split-pause", type=float, default=0.02, metavar="S", help="seconds between the two writes (default 0.02)")
-    f.add_argument("--hangup-at", type=_float_list, default=[], metavar="T[,T..]", help="simulated times (s) at which the port vanishes")
+    f.add_argument("--hangup-at", type=_float_list, default=[], metavar="T[,T..]",
+                   help="simulated times (s) at which the port vanishes")
     f.add_argument("--hangup-pause", type=float, default=1.0, metavar="S", help="seconds the port stays away (default 1)")
     f.add_argument("--tear", action="store_true", help="send half a row just before each hang-up")
     f.add_argument("--no-drain", dest="drain", action="store_false",

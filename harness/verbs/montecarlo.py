@@ -34,7 +34,8 @@ DIR/instances.csv, DIR/histogram.png and DIR/summary.json.
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--preset", default="ADXL335_typical", help="Accelerometer preset the instances spread around (default ADXL335_typical)")
+    p.add_argument("--preset", default="ADXL335_typical",
+                   help="Accelerometer preset the instances spread around (default ADXL335_typical)")
     p.add_argument("--n", type=int, default=200, help="number of instances (default 200)")
     p.add_argument("--seed", type=int, default=1, help="seed of the whole campaign (default 1)")
     where = p.add_mutually_exclusive_group()

@@ -36,7 +36,8 @@ the datasheet band.
 def add_arguments(p) -> None:
     p.add_argument("--out", default="out/paper", help="output directory (default out/paper)")
     p.add_argument("--duration", type=float, default=300.0, help="simulated seconds per variant (default 300, the paper's)")
-    p.add_argument("--rate", type=float, default=100.0, help="communication rate in Hz (default 100: 2 samples per filter bandwidth)")
+    p.add_argument("--rate", type=float, default=100.0,
+                   help="communication rate in Hz (default 100: 2 samples per filter bandwidth)")
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -94,7 +95,8 @@ def summary(study) -> dict:
         "duration_s": study.duration,
         "rate_hz": study.rate,
         "counts": study.counts,
-        "gravity": {r["preset"]: {"by_hand": r["g_by_hand"], "fmu": r["g_fmu"], "paper": r["g_paper"]} for r in study.gravity_rows},
+        "gravity": {r["preset"]: {"by_hand": r["g_by_hand"], "fmu": r["g_fmu"], "paper": r["g_paper"]}
+                    for r in study.gravity_rows},
         "tables": tables,
         "error_definition": study.error_verdict,
         "errors": study.error_rows,
