@@ -14,7 +14,7 @@ ArduinoADC (Arduino UNO), run in one process, one way after the other:
 The two FMU sets must give the same samples: every sample of the harness
 chain, the last values in libcosim; the script checks that and reports wall
 time, time per communication step and the native speed-up.  The per-call
-doStep cost of each FMU is `python -m harness bench` (harness/verbs/bench.py).
+doStep cost of each FMU is `python -m harness bench` (harness/timing.py).
 """
 from __future__ import annotations
 
