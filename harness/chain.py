@@ -46,14 +46,16 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet
 from tqdm import tqdm
 
+from fmu_src.models import MODELS
+
 from . import presets, ssp_pack
 from .errors import UserError
 from .fmu import FmuError, Instance, fmu_path
 
 Values = Union[None, str, Mapping[str, object], presets.Preset]
 
-# component name in the SSD -> FMU model identifier
-COMPONENTS = {"gravity": "GravitySource", "accelerometer": "Accelerometer", "adc": "ArduinoADC"}
+# component name in the SSD (each model's role in the registry) -> FMU model identifier
+COMPONENTS = {m.role: m.identifier for m in MODELS}
 ROOT = Path(__file__).resolve().parent.parent
 SSP = ROOT / "build" / "KyivBench.ssp"
 

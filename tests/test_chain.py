@@ -13,6 +13,7 @@ from harness.errors import UserError
 from harness.fmu import BUILD
 
 from fmu_src.common.variables import AXES, G_N
+from fmu_src.models import MODELS
 COUNTS = tuple(f"{a}_counts" for a in AXES)
 ACCEL_DEFAULTS = {v.name: v.start for v in ACCELEROMETER.variables if v.causality != "output"}
 QUIET = {"noise_enabled": False}
@@ -137,7 +138,7 @@ def test_progress_bar_and_explicit_accelerometer_fmu(capsys):
 
 
 def test_native_fmus_when_built():
-    if not all((BUILD / "native" / f"{f}.fmu").exists() for f in ("GravitySource", "Accelerometer", "ArduinoADC")):
+    if not all((BUILD / "native" / f"{m.identifier}.fmu").exists() for m in MODELS):
         pytest.skip("build/native/ not built")
     args = ({**presets.load("ADXL335_typical").values, **QUIET}, "Kyiv", IDEAL_ADC, 0.5, 100.0)
     nat, py = chain.simulate(*args, native=True), chain.simulate(*args)

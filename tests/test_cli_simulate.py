@@ -15,6 +15,7 @@ from harness.gravity import from_values
 from cli_helpers import clean_error, harness, is_png, one_json
 
 from fmu_src.common.variables import G_N
+from fmu_src.models import MODELS
 RATE, DURATION = 100.0, 2.0
 N = int(DURATION * RATE)
 
@@ -22,7 +23,7 @@ N = int(DURATION * RATE)
 def outputs_of_the_bench() -> list[str]:
     """Every output of the three FMUs, from their modelDescription.xml."""
     names = []
-    for ident in ("GravitySource", "Accelerometer", "ArduinoADC"):
+    for ident in (m.identifier for m in MODELS):
         md = read_model_description(str(BUILD / f"{ident}.fmu"))
         names += [v.name for v in md.modelVariables if v.causality == "output"]
     return names

@@ -32,7 +32,8 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from harness import chain  # noqa: E402  (after sys.path has this checkout)
+from fmu_src.models import PRODUCT_FIRST  # noqa: E402  (after sys.path has this checkout)
+from harness import chain  # noqa: E402
 
 PRESETS = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO"}
 
@@ -124,7 +125,7 @@ def c_loop_costs(steps: int = 1_000_000) -> dict:
         exe = tmp / "bench_dostep"
         subprocess.run(["gcc", "-O2", "-std=c11", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
                         str(ROOT / "tools" / "bench_dostep.c"), "-o", str(exe), "-ldl"], check=True)
-        for model in ("Accelerometer", "GravitySource", "ArduinoADC"):
+        for model in (m.identifier for m in PRODUCT_FIRST):
             fmu = fmu_path(model, native=True)
             md = read_model_description(str(fmu))
             with zipfile.ZipFile(fmu) as z:
