@@ -418,3 +418,22 @@ def test_the_supply_uncertainty_adds_scatter_and_quantisation_per_axis():
         assert small.contributions[a] == pytest.approx(big.contributions[a] * ratio, rel=1e-9)
     assert supply.quantisation_error(1, 0.0) == supply.quantisation_error(100, 0.49) == supply.QUANTISATION_LSB
     assert supply.quantisation_error(100, 0.5) == pytest.approx(supply.QUANTISATION_LSB / 10, rel=1e-15)
+
+
+def test_the_bands_are_one_registry_with_their_settings_passed_in():
+    """bands.BANDS names every band --band takes; an unknown one is refused naming the known ones;
+    the Monte Carlo band checks its settings when made and starts no cluster until it is asked."""
+    from harness import bands
+    from harness.errors import UserError
+    from harness.montecarlo import MonteCarloSettings
+
+    assert bands.band_names() == ["corners", "montecarlo"]
+    with pytest.raises(UserError, match="unknown band 'nope'; known: corners, montecarlo"):
+        bands.open_band("nope")
+    with pytest.raises(UserError, match="--mc-n 0: expected 1..1000000 instances"):
+        bands.open_band("montecarlo", MonteCarloSettings(n=0))
+    band = bands.open_band("montecarlo", MonteCarloSettings(n=3, workers=1))
+    assert band.settings.n == 3 and band._client is None
+    band.close()  # nothing started, nothing to close
+    p = harness("compare", str(PAPER_LOG), "--band", "montecarlo", "--mc-workers", "0", "--json")
+    assert p.returncode == 3 and "--mc-workers 0: expected 1..256 worker processes" in p.stderr

@@ -62,8 +62,9 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
     p.add_argument("--check", action="store_true", help="exit 1 when a measured mean lies outside the band")
-    p.add_argument("--mc-n", type=int, help="--band montecarlo: device instances (default 200)")
-    p.add_argument("--mc-workers", type=int, help="--band montecarlo: LocalCluster worker processes (default 2)")
+    p.add_argument("--mc-n", type=int, help=f"--band montecarlo: device instances (default {MonteCarloSettings.n})")
+    p.add_argument("--mc-workers", type=int,
+                   help=f"--band montecarlo: LocalCluster worker processes (default {MonteCarloSettings.workers})")
     p.add_argument("--mc-scheduler", metavar="ADDRESS", help="--band montecarlo: an existing Dask scheduler instead")
 
 
