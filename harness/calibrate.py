@@ -51,8 +51,8 @@ from fmu_src.gravity.model import normal_gravity
 from . import chain, logfile, orientations, presets, scenario
 from .errors import UserError
 from .positions import REQUIRED, missing_orientations, positions_from_logs
-from .log_settings import (ADC_BITS, DEFAULT_PRESET, HEIGHT, LATITUDE, LOG_METADATA, SUPPLY, VREF, Sources, device_preset,
-                           metadata_number)
+from .log_settings import (ADC_BITS, DEFAULT_PRESET, HEIGHT, LATITUDE, LOG_METADATA, SUPPLY, VREF, Number, Sources,
+                           device_preset, metadata_number)
 COUPLING_NOTE = ("coupling c_ij = misalignment_ij + cross_axis_ij: both multiply the same input u_j, so only "
                  "their sum is identifiable; the .ssv carries it as cross_axis_ij with misalignment_ij = 0")
 MAGNITUDE_TOLERANCE = 0.3  # g: how far a static position's magnitude may be from local gravity
@@ -77,18 +77,18 @@ class Settings:
     sources: dict
 
 
-def _agreed(logs: list, key: str, kind, lo, hi, what) -> Optional[float]:
-    """The value every log's metadata gives for `key` (they must agree; None when none gives one)."""
+def _agreed(logs: list, spec: Number) -> Optional[float]:
+    """The value every log's metadata gives for `spec.key` (they must agree; None when none gives one)."""
     found = {}
     for log in logs:
-        v = metadata_number(log, key, kind, lo, hi, what)
+        v = metadata_number(log, spec)
         if v is not None:
             found[str(log.path)] = v
     values = set(found.values())
     if len(values) > 1:
         listing = ", ".join(f"{p}: {v}" for p, v in found.items())
-        raise UserError(f"the logs disagree on {key} ({listing}); calibrate one setup at a time "
-                        f"or pass --{key.replace('_', '-')}")
+        raise UserError(f"the logs disagree on {spec.key} ({listing}); calibrate one setup at a time "
+                        f"or pass --{spec.key.replace('_', '-')}")
     return values.pop() if values else None
 
 
@@ -97,11 +97,9 @@ def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=No
     """Each setting from the option, else the logs' metadata, else the default (Kyiv, 3 V, 10 bits, 5 V)."""
     src = Sources()
     sources = src.sources
-    ranges = {"latitude": (-90.0, 90.0, "deg"), "height": (-11000.0, 100000.0, "m"), "supply": (1.0, 6.0, "V"),
-              "adc_bits": (*logfile.ADC_BITS, "bits"), "vref": (0.1, 10.0, "V")}
 
-    def pick(name, option, meta, default):
-        return src.pick(name, option, meta, default, valid=ranges.get(name))
+    def pick(name, option, meta, default, valid=None):
+        return src.pick(name, option, meta, default, valid=valid)
 
     if preset is None:
         for log in logs:
@@ -123,16 +121,16 @@ def settings_for(logs: list, preset=None, gravity=None, latitude=None, height=No
     gravity = pick("gravity", gravity, grav_meta, "Kyiv")
     gvals = scenario.load(gravity, "GravitySource").values
     gall = {**GRAVITY.starts("parameter"), **gvals}
-    lat = pick("latitude", latitude, _agreed(logs, *LATITUDE), float(gall["latitude"]))
-    h = pick("height", height, _agreed(logs, *HEIGHT), float(gall["height"]))
+    lat = pick("latitude", latitude, _agreed(logs, LATITUDE), float(gall["latitude"]), LATITUDE)
+    h = pick("height", height, _agreed(logs, HEIGHT), float(gall["height"]), HEIGHT)
     if sources["latitude"] == "default":
         sources["latitude"] = f"gravity preset {gravity}"
     if sources["height"] == "default":
         sources["height"] = f"gravity preset {gravity}"
     g_local = normal_gravity(lat, h, gall["gamma_equator"], gall["beta1"], gall["beta2"], gall["free_air_gradient"])
-    vs = pick("supply", supply, _agreed(logs, *SUPPLY), 3.0)
-    bits = pick("adc_bits", adc_bits, _agreed(logs, *ADC_BITS), 10)
-    vr = pick("vref", vref, _agreed(logs, *VREF), 5.0)
+    vs = pick("supply", supply, _agreed(logs, SUPPLY), 3.0, SUPPLY)
+    bits = pick("adc_bits", adc_bits, _agreed(logs, ADC_BITS), 10, ADC_BITS)
+    vr = pick("vref", vref, _agreed(logs, VREF), 5.0, VREF)
     channels = int(scenario.accelerometer_values(preset)["channels"])
     return Settings(preset, gravity, float(lat), float(h), float(g_local), float(vs), int(bits), float(vr), channels, sources)
 

@@ -139,9 +139,9 @@ def settings_for(log: logfile.Log, preset=None, gravity="Kyiv", supply=None, adc
     device = log.metadata.get("device", "").strip()
     preset = src.pick("preset", preset, device_preset(device), DEFAULT_PRESET,
                       log_source=f"{LOG_METADATA} (device: {device})")
-    supply = src.pick("supply", supply, metadata_number(log, *SUPPLY), 3.0)
-    bits = src.pick("adc_bits", adc_bits, metadata_number(log, *ADC_BITS), 10)
-    vref = src.pick("vref", vref, metadata_number(log, *VREF), 5.0)
+    supply = src.pick("supply", supply, metadata_number(log, SUPPLY), 3.0)
+    bits = src.pick("adc_bits", adc_bits, metadata_number(log, ADC_BITS), 10)
+    vref = src.pick("vref", vref, metadata_number(log, VREF), 5.0)
     sources = src.sources
     sources["gravity"] = "option" if gravity != "Kyiv" else "default"
     values = scenario.accelerometer_values(preset)

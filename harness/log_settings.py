@@ -13,6 +13,7 @@ must name the same presets the readers will map a log's `device` to:
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -32,14 +33,11 @@ class Sources:
         self.sources: dict[str, str] = {}
 
     def pick(self, name: str, option, from_log, default, log_source: str = LOG_METADATA,
-             valid: Optional[tuple[float, float, str]] = None):
-        """The option if given (checked against `valid` = (lo, hi, unit) when given), else the
-        log's value, else the default."""
+             valid: Optional["Number"] = None):
+        """The option if given (in `valid`'s range when given), else the log's value, else the default."""
         if option is not None:
-            if valid is not None:
-                lo, hi, unit = valid
-                if not (math.isfinite(option) and lo <= option <= hi):
-                    raise UserError(f"--{name.replace('_', '-')} {option!r}: expected {lo:g}..{hi:g} {unit}")
+            if valid is not None and not (math.isfinite(option) and valid.lo <= option <= valid.hi):
+                raise UserError(f"--{name.replace('_', '-')} {option!r}: expected {valid.lo:g}..{valid.hi:g} {valid.unit}")
             self.sources[name] = OPTION
             return option
         if from_log is not None:
@@ -80,26 +78,37 @@ def metadata_line(path: Path, key: str) -> Optional[int]:
     return None
 
 
-def metadata_number(log: logfile.Log, key: str, kind: Callable, lo: float, hi: float, what: str):
+@dataclass(frozen=True)
+class Number:
+    """A number a log's metadata may give: its key, type and valid range, in the words of the errors."""
+
+    key: str
+    kind: Callable
+    lo: float
+    hi: float
+    what: str  # e.g. "a supply in volts"
+    unit: str  # e.g. "V", for an option's error
+
+
+SUPPLY = Number("supply", float, 1.0, 6.0, "a supply in volts", "V")
+ADC_BITS = Number("adc_bits", int, *logfile.ADC_BITS, "an integer number of bits", "bits")
+VREF = Number("vref", float, 0.1, 10.0, "a reference in volts", "V")
+LATITUDE = Number("latitude", float, -90.0, 90.0, "a latitude in degrees", "deg")
+HEIGHT = Number("height", float, -11000.0, 100000.0, "a height in metres", "m")
+
+
+def metadata_number(log: logfile.Log, spec: Number):
     """The number in the log's `# key:` metadata (its first word), None when absent; a value that is
     not a `kind` in lo..hi is a UserError naming the file, the line, the value and the range."""
-    raw = log.metadata.get(key)
+    raw = log.metadata.get(spec.key)
     if raw is None:
         return None
     try:
-        value = kind(raw.split()[0]) if raw.split() else None
+        value = spec.kind(raw.split()[0]) if raw.split() else None
     except ValueError:
         value = None
-    if value is None or not (lo <= value <= hi):
-        line = metadata_line(log.path, key)
+    if value is None or not (spec.lo <= value <= spec.hi):
+        line = metadata_line(log.path, spec.key)
         where = f"{log.path}, line {line}" if line else str(log.path)
-        raise UserError(f"{where}: metadata {key} = {raw!r}; expected {what} in {lo:g}..{hi:g}")
+        raise UserError(f"{where}: metadata {spec.key} = {raw!r}; expected {spec.what} in {spec.lo:g}..{spec.hi:g}")
     return value
-
-
-# the log's numbers every reader takes: key -> (type, lo, hi, what), in the words of the errors
-SUPPLY = ("supply", float, 1.0, 6.0, "a supply in volts")
-ADC_BITS = ("adc_bits", int, *logfile.ADC_BITS, "an integer number of bits")
-VREF = ("vref", float, 0.1, 10.0, "a reference in volts")
-LATITUDE = ("latitude", float, -90.0, 90.0, "a latitude in degrees")
-HEIGHT = ("height", float, -11000.0, 100000.0, "a height in metres")
