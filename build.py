@@ -5,9 +5,12 @@
     python3 build.py test    # the same set-up and build, then the whole test suite
     python3 build.py build   # only the set-up and the build (build/)
     python3 build.py bench   # the step-cost benchmark (python -m harness bench)
+    python3 build.py system-packages   # only the Debian packages some tests need (root, apt-get)
 
 Needs only Python 3.11 (and gcc, for the C parts); everything else is
 installed into .venv from requirements.txt, once, and again when it changes.
+`test` also installs the Debian packages of SYSTEM_PACKAGES where it can (as root,
+with apt-get); where it cannot, the tests that need them skip, each naming its package.
 """
 from __future__ import annotations
 
@@ -30,6 +33,52 @@ from fmu_src.models import MODELS  # noqa: E402  (the one registry of the models
 
 # model identifier -> package under fmu_src/
 PYTHON_FMUS = {m.identifier: m.package for m in MODELS}
+
+
+# Debian packages that some tests need (not Python: they stay out of .venv), and what each is for
+SYSTEM_PACKAGES = {
+    "wine64": "runs the win64 / x86_64-windows binaries and the C driver built for Windows",
+    "gcc-avr": "compiles the Arduino sketch for the ATmega328P",
+    "avr-libc": "the C library of the sketch's AVR build",
+    "arduino-core-avr": "the Arduino AVR core the sketch is built against",
+    "simavr": "the ATmega328P emulator of the virtual UNO",
+    "libsimavr-dev": "simavr's C library and headers (the virtual UNO is built on them)",
+    "libxml2": "needed by the Reference FMUs' fmusim (../shared/tools)",
+    "libminizip1": "needed by the Reference FMUs' fmusim",
+    "libsundials-cvode6": "needed by the Reference FMUs' fmusim",
+}
+
+
+def missing_system_packages() -> list[str]:
+    """The SYSTEM_PACKAGES that dpkg does not list as installed (all of them where there is no dpkg)."""
+    missing = []
+    for name in SYSTEM_PACKAGES:
+        try:
+            out = subprocess.run(["dpkg-query", "-W", "-f=${Status}", name], capture_output=True, text=True)
+        except FileNotFoundError:
+            return list(SYSTEM_PACKAGES)
+        if "install ok installed" not in out.stdout:
+            missing.append(name)
+    return missing
+
+
+def ensure_system_packages(required: bool) -> None:
+    """apt-get install what is missing, as root; otherwise say which tests will skip (or fail, if required)."""
+    missing = missing_system_packages()
+    if not missing:
+        return
+    if os.geteuid() == 0 and shutil.which("apt-get"):
+        log(f"installing Debian packages: {' '.join(missing)}")
+        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+        ok = subprocess.call(["apt-get", "update", "-q"], env=env, stdout=subprocess.DEVNULL) == 0
+        ok = ok and subprocess.call(["apt-get", "install", "-y", "-q", *missing], env=env, stdout=subprocess.DEVNULL) == 0
+        missing = missing_system_packages()
+        if not missing:
+            return
+    what = "; ".join(f"{name} ({SYSTEM_PACKAGES[name]})" for name in missing)
+    if required:
+        raise SystemExit(f"[build] cannot install the Debian packages {what}: apt-get install {' '.join(missing)}")
+    log(f"the tests that need these Debian packages will skip: {what}")
 
 
 def log(msg: str) -> None:
@@ -176,7 +225,13 @@ def verb_run(args: list[str]) -> int:
     return subprocess.call([sys.executable, "-m", "harness", "paper", "--out", str(ROOT / "out" / "paper"), *args], cwd=ROOT)
 
 
+def verb_system_packages(args: list[str]) -> int:
+    ensure_system_packages(required=True)
+    return 0
+
+
 def verb_test(args: list[str]) -> int:
+    ensure_system_packages(required=bool(os.environ.get("ADXL_REQUIRE_SYSTEM_PACKAGES")))
     build_all()
     return subprocess.call([sys.executable, "-m", "pytest", "-q", *(args or ["tests"])], cwd=ROOT)
 
@@ -186,7 +241,8 @@ def verb_bench(args: list[str]) -> int:
     return subprocess.call([sys.executable, "-m", "harness", "bench", *args], cwd=ROOT)
 
 
-VERBS = {"build": verb_build, "run": verb_run, "test": verb_test, "bench": verb_bench}
+VERBS = {"build": verb_build, "run": verb_run, "test": verb_test, "bench": verb_bench,
+         "system-packages": verb_system_packages}
 
 
 def main() -> int:

@@ -1,6 +1,7 @@
 """Shared fixtures: the FMUs that `python3 build.py build` put in build/."""
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -56,3 +57,12 @@ def gravity(gravity_fmu):
 @pytest.fixture
 def adc(adc_fmu):
     yield from _instances(adc_fmu, "adc")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Where CI requires every Debian package (tests/system_packages.py), a skip for one fails."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.skipped and os.environ.get("ADXL_REQUIRE_SYSTEM_PACKAGES") and "needs the Debian package" in str(report.longrepr):
+        report.outcome = "failed"
