@@ -14,7 +14,7 @@ ArduinoADC (Arduino UNO), run in one process, one way after the other:
 The two FMU sets must give the same samples: every sample of the harness
 chain, the last values in libcosim; the script checks that and reports wall
 time, time per communication step and the native speed-up.  The per-call
-doStep cost of each FMU is `python -m harness bench` (harness/verbs/bench.py).
+doStep cost of each FMU is `python -m harness bench` (harness/timing.py).
 """
 from __future__ import annotations
 
@@ -32,6 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from fmu_src.models import PRODUCT_FIRST  # noqa: E402  (after sys.path has this checkout)
 from harness import chain  # noqa: E402
 
 PRESETS = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO"}
@@ -124,7 +125,7 @@ def c_loop_costs(steps: int = 1_000_000) -> dict:
         exe = tmp / "bench_dostep"
         subprocess.run(["gcc", "-O2", "-std=c11", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
                         str(ROOT / "tools" / "bench_dostep.c"), "-o", str(exe), "-ldl"], check=True)
-        for model in ("Accelerometer", "GravitySource", "ArduinoADC"):
+        for model in (m.identifier for m in PRODUCT_FIRST):
             fmu = fmu_path(model, native=True)
             md = read_model_description(str(fmu))
             with zipfile.ZipFile(fmu) as z:
@@ -176,12 +177,15 @@ def format_report(r: dict) -> str:
         lines.append("")
         lines.append("fmi2DoStep alone (the Accelerometer; ctypes: a Python master's bare call; C loop: no Python at all)")
         ct = r["ctypes_us"]
-        lines.append(f"  through ctypes: pythonfmu {ct['pythonfmu']:.2f} us, native {ct['native']:.2f} us (mostly the ctypes call)")
+        lines.append(f"  through ctypes: pythonfmu {ct['pythonfmu']:.2f} us, native {ct['native']:.2f} us "
+                     "(mostly the ctypes call)")
         for model, c in r["c_loop"].items():
-            lines.append(f"  C loop, native {model:<14} doStep {c['doStep_ns']:7.1f} ns   set+step+get {c['set_step_get_ns']:7.1f} ns")
+            lines.append(f"  C loop, native {model:<14} doStep {c['doStep_ns']:7.1f} ns   "
+                         f"set+step+get {c['set_step_get_ns']:7.1f} ns")
         own = ct["pythonfmu"] - ct["native"]
+        c_ns = r["c_loop"]["Accelerometer"]["doStep_ns"]
         lines.append(f"  native / pythonfmu Accelerometer doStep, each FMU's own cost: "
-                     f"{r['c_loop']['Accelerometer']['doStep_ns'] / 1000:.3f} / {own:.2f} us = 1/{1000 * own / r['c_loop']['Accelerometer']['doStep_ns']:.0f}")
+                     f"{c_ns / 1000:.3f} / {own:.2f} us = 1/{1000 * own / c_ns:.0f}")
     return "\n".join(lines)
 
 
