@@ -9,6 +9,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from system_packages import need
 
 from tools.build_steps import firmware
 
@@ -20,9 +21,8 @@ EM_AVR = 83  # e_machine of an Atmel AVR ELF
 
 @pytest.fixture(scope="module")
 def built():
-    missing = firmware.missing_avr()
-    if missing:
-        pytest.skip(f"needs the Debian packages {', '.join(missing)} (apt-get install {' '.join(firmware.AVR_PACKAGES)})")
+    for package in firmware.missing_avr():
+        need(package, False)  # skips naming it (fails where CI requires the packages)
     assert ELF.exists() and HEX.exists(), "build/firmware/ has no firmware: run `python3 build.py build`"
     return ELF, HEX
 

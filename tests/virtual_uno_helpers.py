@@ -14,7 +14,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
 from harness import virtual_uno as vu
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,12 +22,12 @@ ROOT = Path(__file__).resolve().parent.parent
 def skip_unless_built() -> None:
     """Skip (naming the Debian packages) when the toolchain is missing; fail when it is
     present but the build did not make the firmware or the board."""
+    from system_packages import need
+
     from tools.build_steps import firmware
 
-    missing = firmware.missing_avr() + firmware.missing_simavr()
-    if missing:
-        pytest.skip(f"needs the Debian packages {', '.join(missing)} (apt-get install "
-                    f"{' '.join(firmware.AVR_PACKAGES + firmware.SIMAVR_PACKAGES)})")
+    for package in firmware.missing_avr() + firmware.missing_simavr():
+        need(package, False)  # skips naming it (fails where CI requires the packages)
     for path in (vu.ELF, vu.BOARD, vu.native_fmu("GravitySource"), vu.native_fmu("Accelerometer")):
         assert path.exists(), f"{path} was not built: run `python3 build.py build`"
 
