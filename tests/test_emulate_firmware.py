@@ -126,8 +126,12 @@ def test_log_keeps_every_row_across_a_reset_and_a_restart(tmp_path, emulate):
     second = [r[1:] for r in sent_rows((tmp_path / "sent2").read_bytes())]
     assert logged == (first + second)[:220]
     assert len(first) >= 60 and logged[len(first):] == second[: 220 - len(first)]
-    # a row the reset cut off is a bad line at most, never a silently wrong row
-    assert summary["bad_lines"] <= 1
+    # the row the reset cut off and the one the stop cut off are reported bad lines, never silently
+    # wrong rows: each is the start of a row the firmware sent
+    assert summary["bad_lines"] <= 2, summary["problems"]
+    sent = (tmp_path / "sent1").read_bytes()
+    for p in summary["problems"]:
+        assert p["text"].split("#")[0].encode() in sent, p
 
 
 def test_the_written_config_runs_by_hand(tmp_path):
