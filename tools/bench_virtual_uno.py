@@ -6,7 +6,8 @@ Runs the logger firmware on build/firmware/virtual_uno for --seconds of MCU time
 as it goes, with a host reading the pty, in interleaved rounds of: the FMUs on A0..A2 at
 the default sensor step (1e-4 s), the FMUs at 1e-3 s, and known voltages (`sweep`, no
 FMUs: simavr alone).  Prints the median speed of each (the board's own `speed`: simulated
-s over the wall time of its run loop) and the load.
+s over the wall time of its run loop), the simulated s per CPU s of the board process (what a
+free core would give, whatever else the machine runs) and the load.
 """
 from __future__ import annotations
 
@@ -73,13 +74,17 @@ def main() -> int:
                                                           lines=["sweep 0.0 0.0017 5.2"]),
         }
         speeds: dict[str, list[float]] = {k: [] for k in cases}
+        per_cpu: dict[str, list[float]] = {k: [] for k in cases}
         for _ in range(a.rounds):
             for name, cfg in cases.items():
-                speeds[name].append(run(cfg, tmp)["speed"])
+                r = run(cfg, tmp)
+                speeds[name].append(r["speed"])
+                per_cpu[name].append(r["simulated_s"] / r["cpu_s"])
     load = os.getloadavg()[0]
     print(f"virtual UNO, logger firmware at 100 Hz, {a.seconds:g} simulated s a run, {a.rounds} rounds, load {load:.2f}:")
     for name, s in speeds.items():
-        print(f"  {name}: {statistics.median(s):.2f} simulated s per wall s (rounds: {', '.join(f'{x:.2f}' for x in s)})")
+        print(f"  {name}: {statistics.median(s):.2f} simulated s per wall s (rounds: {', '.join(f'{x:.2f}' for x in s)}); "
+              f"{statistics.median(per_cpu[name]):.2f} per CPU s of the board")
     return 0
 
 

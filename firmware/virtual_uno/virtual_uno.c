@@ -67,6 +67,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
+#include <sys/resource.h>
 #include <termios.h>
 #include <time.h>
 #include <unistd.h>
@@ -585,13 +586,16 @@ int main(int argc, char **argv)
     if (B.sent_f)
         fclose(B.sent_f);
     double wall = monotonic() - wall0;
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru); /* CPU time: a speed that does not depend on what else the machine runs */
+    double cpu = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
     double simulated = sim_time();
     printf("{\"ok\": %s, \"stopped\": \"%s\", \"simulated_s\": %.6f, \"wall_s\": %.3f, \"running_wall_s\": %.3f, "
-           "\"speed\": %.4f, \"boots\": %d, \"conversions\": %ld, \"bytes_emitted\": %llu, \"bytes_sent\": %llu, "
+           "\"speed\": %.4f, \"cpu_s\": %.3f, \"boots\": %d, \"conversions\": %ld, \"bytes_emitted\": %llu, \"bytes_sent\": %llu, "
            "\"unread_at_close\": %d, \"sensor_steps\": %ld, \"uart_cycles_per_byte\": %llu, "
            "\"uart_cycles_per_byte_simavr\": %llu, \"port\": \"%s\", \"link\": \"%s\"}\n",
            code == 0 ? "true" : "false", stopped, simulated, wall, wall_running,
-           wall_running > 0 ? simulated / wall_running : 0.0, B.boots, B.conversions,
+           wall_running > 0 ? simulated / wall_running : 0.0, cpu, B.boots, B.conversions,
            (unsigned long long)B.bytes_emitted, (unsigned long long)B.bytes_sent, unread, chain_steps(),
            (unsigned long long)(B.uart ? B.uart->cycles_per_byte : 0), (unsigned long long)B.uart_simavr_cycles, B.pty.slave,
            B.link);
