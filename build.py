@@ -90,17 +90,12 @@ def compile_guard(out: Path) -> Path:
 # packages an FMU imports besides common/ and its own
 USES = {"empty": ("accelerometer",)}
 
-ENTRY = '''"""Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py)."""
-# pythonfmu 0.7.0 runs this file again at every fmi2Instantiate and then releases a
-# reference to this module's dict that it never took (a borrowed PyModule_GetDict);
-# taking one reference per run keeps the dict alive however many instances follow.
-globals().setdefault("_refs_taken_for_pythonfmu", []).append(globals())
+ENTRY = '''# Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py). It defines no
+# class on purpose: pythonfmu 0.7.0 runs it again at every fmi2Instantiate and leaks memory for
+# every class it defines (see {top}/common/pythonfmu_entry.py).
+from {top}.common.pythonfmu_entry import adopt
 
-from {top}.{package}.slave import {identifier} as _Slave
-
-
-class {identifier}(_Slave):
-    pass
+adopt(globals(), "{top}.{package}.slave", "{identifier}")
 '''
 
 
