@@ -69,6 +69,7 @@ def pack_ssp(fmus: Union[Path, str, Mapping[str, Path]], out: Path, ssd: Path = 
             # every preset travels with the bench (the bound ones and the others, for other runs)
             for ssv in sorted(Path(parameters).glob("*.ssv")):
                 z.write(ssv, f"resources/{ssv.name}")
+        os.chmod(tmp, 0o644)  # mkstemp makes it 0600: the bench is for every user to read
         os.replace(tmp, out)
     finally:
         if os.path.exists(tmp):

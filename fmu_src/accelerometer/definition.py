@@ -11,22 +11,30 @@ PAIRS = tuple((i, j) for i in AXES for j in AXES if i != j)
 _NOISE = {"x": 150e-6, "y": 150e-6, "z": 300e-6}
 _SELF_TEST = {"x": -0.325 / 0.3, "y": 0.325 / 0.3, "z": 0.550 / 0.3}  # datasheet mV at 3 V / 300 mV/g
 
+# Ranges at the edge of physical sense (MODEL.md, "Values and ranges"): wide enough for any real
+# device, narrow enough that no combination of in-range values overflows eqs. 1-9 (the worst
+# corner, |a_out| <= 100 V / (1e-6 V/g * 1e-3 V / 100 V) = 1e13 g, is tested).  Strictly positive
+# quantities declare the smallest value the model takes (FMI bounds are inclusive).
+A_MAX = 1e6  # m/s^2, about 1e5 g: ten times the ADXL335's 10 000 g shock survival
+V_MIN, V_MAX = 1e-3, 100.0  # V: supplies and swings (the ADXL335's absolute maximum is 3.6 V)
+S_MIN, S_MAX = 1e-6, 100.0  # V/g: sensitivities
+
 
 def _variables() -> tuple[Var, ...]:
     v: list[Var] = []
     for a in AXES:
-        v.append(Var(f"a{a}_in", "input", f"Specific force along the sensor's {a} axis (what an ideal accelerometer reads)", unit="m/s2", start=0.0))
-    v.append(Var("temperature", "input", "Die temperature", unit="degC", start=25.0, min=-273.15, min_exclusive=True))
-    v.append(Var("supply_voltage", "input", "Supply voltage Vs (outputs are ratiometric to it)", unit="V", start=3.0, min=0.0, min_exclusive=True))
+        v.append(Var(f"a{a}_in", "input", f"Specific force along the sensor's {a} axis (what an ideal accelerometer reads)", unit="m/s2", start=0.0, min=-A_MAX, max=A_MAX))
+    v.append(Var("temperature", "input", "Die temperature", unit="degC", start=25.0, min=-273.15, max=1000.0))
+    v.append(Var("supply_voltage", "input", "Supply voltage Vs (outputs are ratiometric to it)", unit="V", start=3.0, min=V_MIN, max=V_MAX))
     v.append(Var("self_test", "input", "Self-test pin driven high", type="Boolean", start=False))
     for a in AXES:
         v.append(Var(f"a{a}_out", "output", f"{a} reading in g: the output voltage converted with the nominal sensitivity and zero-g level at the present supply", unit="g"))
     for a in AXES:
         v.append(Var(f"v{a}_out", "output", f"{a} output voltage", unit="V"))
     for a in AXES:
-        v.append(Var(f"sensitivity_{a}", "parameter", f"Actual sensitivity of the {a} axis at supply_reference", unit="V/g", start=0.3, min=0.0, min_exclusive=True))
-    v.append(Var("sensitivity_nominal", "parameter", "Nominal sensitivity at supply_reference, used to convert volts to g", unit="V/g", start=0.3, min=0.0, min_exclusive=True))
-    v.append(Var("supply_reference", "parameter", "Supply at which sensitivities, noise and self-test are given", unit="V", start=3.0, min=0.0, min_exclusive=True))
+        v.append(Var(f"sensitivity_{a}", "parameter", f"Actual sensitivity of the {a} axis at supply_reference", unit="V/g", start=0.3, min=S_MIN, max=S_MAX))
+    v.append(Var("sensitivity_nominal", "parameter", "Nominal sensitivity at supply_reference, used to convert volts to g", unit="V/g", start=0.3, min=S_MIN, max=S_MAX))
+    v.append(Var("supply_reference", "parameter", "Supply at which sensitivities, noise and self-test are given", unit="V", start=3.0, min=V_MIN, max=V_MAX))
     for a in AXES:
         v.append(Var(f"bias_{a}", "parameter", f"Input-referred zero-g offset of the {a} axis (0 g voltage = Vs/2 + S*bias)", unit="g", start=0.0, min=-100.0, max=100.0))
     for i, j in PAIRS:
@@ -35,19 +43,19 @@ def _variables() -> tuple[Var, ...]:
         v.append(Var(f"cross_axis_{i}{j}", "parameter", f"Cross-axis sensitivity of the {i} axis to {j} (fraction)", unit="1", start=0.0, min=-1.0, max=1.0))
     for a in AXES:
         v.append(Var(f"nonlinearity_{a}", "parameter", f"Nonlinearity of the {a} axis: fraction of full scale added at full scale (w += k w^2 / full_scale)", unit="1", start=0.0, min=-0.5, max=0.5))
-    v.append(Var("full_scale", "parameter", "Full-scale range (nonlinearity reference)", unit="g", start=3.6, min=0.0, min_exclusive=True))
+    v.append(Var("full_scale", "parameter", "Full-scale range (nonlinearity reference)", unit="g", start=3.6, min=1e-3, max=1e5))
     for a in AXES:
-        v.append(Var(f"noise_density_{a}", "parameter", f"Noise density of the {a} axis at supply_reference", unit="g/sqrt(Hz)", start=_NOISE[a], min=0.0, min_exclusive=True))
+        v.append(Var(f"noise_density_{a}", "parameter", f"Noise density of the {a} axis at supply_reference", unit="g/sqrt(Hz)", start=_NOISE[a], min=0.0, max=1.0))
     for a in AXES:
-        v.append(Var(f"bandwidth_{a}", "parameter", f"-3 dB bandwidth of the {a} output filter (single pole)", unit="Hz", start=50.0, min=0.0, min_exclusive=True, max=1e6))
+        v.append(Var(f"bandwidth_{a}", "parameter", f"-3 dB bandwidth of the {a} output filter (single pole)", unit="Hz", start=50.0, min=1e-6, max=1e6))
     for a in AXES:
         v.append(Var(f"tc_sensitivity_{a}", "parameter", f"Sensitivity temperature coefficient of the {a} axis", unit="1/K", start=0.0, min=-0.1, max=0.1))
     for a in AXES:
         v.append(Var(f"tc_bias_{a}", "parameter", f"Zero-g offset temperature coefficient of the {a} axis", unit="g/K", start=0.0, min=-1.0, max=1.0))
     for a in AXES:
         v.append(Var(f"self_test_{a}", "parameter", f"Self-test output change of the {a} axis at supply_reference (scales with (Vs/Vs_ref)^2)", unit="g", start=_SELF_TEST[a], min=-100.0, max=100.0))
-    v.append(Var("swing_low", "parameter", "Lowest output voltage (output swing)", unit="V", start=0.1, min=0.0))
-    v.append(Var("swing_high_margin", "parameter", "Output swing top below Vs", unit="V", start=0.2, min=0.0))
+    v.append(Var("swing_low", "parameter", "Lowest output voltage (output swing)", unit="V", start=0.1, min=0.0, max=V_MAX))
+    v.append(Var("swing_high_margin", "parameter", "Output swing top below Vs", unit="V", start=0.2, min=0.0, max=V_MAX))
     v.append(Var("channels", "parameter", "Sensing axes present (1: x only, 2: x and y, 3: all); absent axes output 0", type="Integer", start=3, min=1, max=3, tunable=False))
     v.append(Var("noise_enabled", "parameter", "Noise on", type="Boolean", start=True))
     v.append(Var("seed", "parameter", "Seed of the noise generator (xoshiro256** via splitmix64)", type="Integer", start=1, min=0, max=2147483647, tunable=False))

@@ -15,7 +15,7 @@ def _variables() -> tuple[Var, ...]:
     for a in AXES:
         v.append(Var(f"{a}_counts", "output", f"Conversion result of the {a} channel: clamp(floor(v 2^bits / vref + noise), 0, 2^bits - 1)", type="Integer", start=0))
     v.append(Var("bits", "parameter", "Resolution N of the converter (ATmega328P: 10)", type="Integer", start=10, min=1, max=24, tunable=False))
-    v.append(Var("vref", "parameter", "Reference voltage (Arduino UNO default reference AVCC: 5 V)", unit="V", start=5.0, min=0.0, min_exclusive=True, max=100.0))
+    v.append(Var("vref", "parameter", "Reference voltage (Arduino UNO default reference AVCC: 5 V)", unit="V", start=5.0, min=1e-3, max=100.0))
     v.append(Var("noise_lsb", "parameter", "RMS noise added before quantisation, in LSB (0: none, no random numbers drawn)", unit="LSB", start=0.0, min=0.0, max=1e6))
     v.append(Var("seed", "parameter", "Seed of the noise generator (xoshiro256** via splitmix64); default 2, apart from the accelerometer's default 1", type="Integer", start=2, min=0, max=2147483647, tunable=False))
     return tuple(v)

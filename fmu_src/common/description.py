@@ -126,7 +126,12 @@ def model_description(
     SubElement(
         root,
         "DefaultExperiment",
-        {"startTime": _fmt(defn.start_time), "stopTime": _fmt(defn.stop_time), "stepSize": _fmt(defn.step_size)},
+        {
+            "startTime": _fmt(defn.start_time),
+            "stopTime": _fmt(defn.stop_time),
+            "tolerance": _fmt(defn.tolerance),
+            "stepSize": _fmt(defn.step_size),
+        },
     )
 
     mv = SubElement(root, "ModelVariables")

@@ -16,15 +16,25 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from typing import Any, Optional
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from .description import COSIMULATION, model_description
-from .variables import ModelDef
+from .variables import ModelDef, Var
 
 INSTANTIATED, INIT, STEP, TERMINATED = "instantiated", "initialization", "step", "terminated"
+
+
+def _bounds(var: Var) -> tuple:
+    """The inclusive (lo, hi) of a value: `lo <= x <= hi` holds exactly when var.check(x) passes
+    (for a Real without a bound, the largest finite doubles, so infinities and NaN fail)."""
+    if var.type == "Boolean":
+        return (False, True)
+    big = sys.float_info.max
+    return (-big if var.min is None else var.min, big if var.max is None else var.max)
 
 
 class ModelSlave(Fmi2Slave):
@@ -47,6 +57,7 @@ class ModelSlave(Fmi2Slave):
         self._outputs = [i for i, v in enumerate(d.variables) if v.causality == "output"]
         self._params = [i for i, v in enumerate(d.variables) if v.causality == "parameter"]
         self._input_set = frozenset(self._inputs)
+        self._bounds = [_bounds(v) for v in d.variables]  # (lo, hi): the inclusive range of each value
         self._mode = INSTANTIATED
         self._dirty = True  # parameters changed since the model was configured
         self._stale = True  # inputs changed since the outputs were computed
@@ -107,10 +118,19 @@ class ModelSlave(Fmi2Slave):
         return [""] * len(vrs)
 
     def _set(self, kind: str, vrs, values, cast) -> None:
+        """Every value is checked here, in every mode (MODEL.md, "Values and ranges"): a value out
+        of its range, NaN or infinite refuses the whole call, and every previous value is kept."""
         vals = self._vals
         if self._input_set.issuperset(vrs) and self._by_type[kind].issuperset(vrs):
-            for vr, x in zip(vrs, values):  # the hot path: inputs every step
-                vals[vr] = cast(x)
+            new = [cast(x) for x in values]  # the hot path: inputs every step
+            bounds = self._bounds
+            for vr, x in zip(vrs, new):
+                lo, hi = bounds[vr]
+                if not lo <= x <= hi:  # also false for NaN; infinities lie beyond every bound
+                    self._error(f"{self._vars[vr].check(x)}; keeps {vals[vr]!r}")
+                    return
+            for vr, x in zip(vrs, new):
+                vals[vr] = x
             self._stale = True
             return
         if not self._by_type[kind].issuperset(vrs):
@@ -123,17 +143,16 @@ class ModelSlave(Fmi2Slave):
             if var.causality == "output":
                 self._error(f"{var.name} is an output and cannot be set")
                 return
-            if var.causality == "parameter" and self._mode in (STEP, TERMINATED):
-                if not var.tunable:
-                    self._error(
-                        f"{var.name} is a fixed parameter: it can only be set before initialisation "
-                        f"ends (refused {x!r}, keeps {vals[vr]!r})"
-                    )
-                    return
-                why = var.check(x)
-                if why:
-                    self._error(f"{why}; keeps {vals[vr]!r}")
-                    return
+            if var.causality == "parameter" and self._mode in (STEP, TERMINATED) and not var.tunable:
+                self._error(
+                    f"{var.name} is a fixed parameter: it can only be set before initialisation "
+                    f"ends (refused {x!r}, keeps {vals[vr]!r})"
+                )
+                return
+            why = var.check(x)
+            if why:
+                self._error(f"{why}; keeps {vals[vr]!r}")
+                return
             new.append((vr, x))
         for vr, x in new:
             if self._vars[vr].causality == "parameter":
@@ -299,7 +318,7 @@ class ModelSlave(Fmi2Slave):
             return f"the state holds {len(vals) if isinstance(vals, list) else 'no'} values, this model has {len(self._vars)}"
         if state["mode"] not in (INSTANTIATED, INIT, STEP, TERMINATED):
             return f"unknown mode {state['mode']!r} in the state"
-        for i in self._params:
+        for i in self._params + self._inputs:  # no value enters but through its range check
             why = self._vars[i].check(vals[i])
             if why:
                 return f"the state's {why}"

@@ -16,6 +16,10 @@ Number = Union[float, int, bool]
 
 G_N = 9.80665  # standard gravity, m/s^2: the "g" of every datasheet
 AXES = ("x", "y", "z")  # the sensor axes, in the order of every per-axis list
+# The latest communication point any FMU accepts (|t| <= MAX_TIME s, in setupExperiment and
+# doStep): beyond the age of the universe (4.4e17 s), and small enough that every time-dependent
+# expression (the GravitySource's sin(2 pi f t), f <= 1e6 Hz) stays finite.
+MAX_TIME = 1e18
 
 # FMI 2.0 unit definitions: name -> (BaseUnit exponents, factor, offset).
 # A unit whose dimension has fractional exponents (g/sqrt(Hz)) cannot be written
@@ -53,7 +57,9 @@ class Var:
     start: Number = 0.0
     min: Optional[Number] = None
     max: Optional[Number] = None
-    min_exclusive: bool = False  # the bound itself is invalid (must be > min)
+    # Kept for readers of older definitions; FMI 2.0 bounds are inclusive, so no model may use it
+    # (ModelDef refuses it): a strictly positive quantity declares the smallest value it takes.
+    min_exclusive: bool = False
     tunable: bool = True  # parameters only: may change between steps
     display_unit: Optional[str] = None
 
@@ -118,6 +124,9 @@ class ModelDef:
     start_time: float = 0.0
     stop_time: float = 10.0
     step_size: float = 0.01
+    # DefaultExperiment's relative tolerance: the equations are exact per step (nothing is
+    # integrated with an error control), so it only answers importers that expect one.
+    tolerance: float = 1e-6
     # outputs -> names of the inputs they depend on directly (no filter between)
     output_dependencies: dict[str, tuple[str, ...]] = field(default_factory=dict)
     version: str = "1.0.0"
@@ -127,6 +136,10 @@ class ModelDef:
         if len(set(names)) != len(names):
             raise ValueError(f"{self.name}: duplicate variable names")
         for v in self.variables:
+            if v.min_exclusive:
+                raise ValueError(f"{self.name}: {v.name}: FMI min is inclusive; declare the smallest value the model takes")
+            if v.min is not None and v.max is not None and not v.min <= v.max:
+                raise ValueError(f"{self.name}: {v.name}: min {v.min!r} > max {v.max!r}")
             if v.check(v.start) is not None:
                 raise ValueError(f"{self.name}: start value invalid: {v.check(v.start)}")
 

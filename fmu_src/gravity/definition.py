@@ -21,7 +21,7 @@ def _variables() -> tuple[Var, ...]:
     v.append(Var("roll", "parameter", "Roll of the board: rotation about its x axis (applied first, sensor to world = Rz(yaw) Ry(pitch) Rx(roll))", unit="deg", start=0.0, min=-360.0, max=360.0))
     v.append(Var("pitch", "parameter", "Pitch of the board: rotation about the y axis (applied after roll)", unit="deg", start=0.0, min=-360.0, max=360.0))
     v.append(Var("yaw", "parameter", "Yaw of the board: rotation about the vertical (applied last; it does not change the static specific force)", unit="deg", start=0.0, min=-360.0, max=360.0))
-    v.append(Var("gamma_equator", "parameter", "Normal gravity at the equator (GRS 1980: 9.780327)", unit="m/s2", start=9.780327, min=0.0, min_exclusive=True, max=100.0))
+    v.append(Var("gamma_equator", "parameter", "Normal gravity at the equator (GRS 1980: 9.780327)", unit="m/s2", start=9.780327, min=0.0, max=100.0))
     v.append(Var("beta1", "parameter", "Coefficient of sin^2(latitude) in the normal gravity formula (GRS 1980: 0.0053024)", unit="1", start=0.0053024, min=-1.0, max=1.0))
     v.append(Var("beta2", "parameter", "Coefficient of sin^2(2 latitude) in the normal gravity formula (GRS 1980: 0.0000058)", unit="1", start=5.8e-6, min=-1.0, max=1.0))
     v.append(Var("free_air_gradient", "parameter", "Decrease of gravity with height (free-air gradient, 3.086e-6 1/s^2 = 0.3086 mGal/m)", unit="1/s2", start=3.086e-6, min=-1.0, max=1.0))
