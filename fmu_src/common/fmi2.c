@@ -21,6 +21,7 @@
 #include "fmi2Functions.h"
 #include "fmi2_model.h"
 #include "fmi2_states.h"
+#include "fmi_front.h"
 #include "model_vars.h"
 
 /* The slave's own mode, as slave.py keeps it (it does not follow the FMI error
@@ -140,21 +141,13 @@ static const char *value_repr(int vr, double x, char *out)
 static void vlog(Instance *c, fmi2Status status, const char *category, const char *fmt, va_list ap)
 {
     char msg[2048], escaped[4096];
-    size_t j = 0;
     if (!c->cb.logger)
         return;
     if (!c->logging_on && status < fmi2Error)
         return;
     vsnprintf(msg, sizeof msg, fmt, ap);
-    /* The message goes as the format itself (hosts such as fmpy do not expand
-     * arguments), with every '%' doubled so that hosts that do expand print it. */
-    for (size_t i = 0; msg[i] && j + 2 < sizeof escaped; i++) {
-        if (msg[i] == '%')
-            escaped[j++] = '%';
-        escaped[j++] = msg[i];
-    }
-    escaped[j] = 0;
-    c->cb.logger(c->cb.componentEnvironment, c->name, status, category, escaped);
+    c->cb.logger(c->cb.componentEnvironment, c->name, status, category,
+                 adxl_escape_percent(msg, escaped, sizeof escaped));
 }
 
 /* An error of the FMI layer (guard.c's wording): the instance enters the error state. */
@@ -199,9 +192,12 @@ static fmi2Status refuse(Instance *c, const char *fn)
     if (!(c->core.state & (mask)))             \
         return refuse(c, #fn)
 
-#define CHECK_ARRAY(fn, ptr, n)                                                    \
-    if ((n) > 0 && !(ptr))                                                         \
-        return fail(c, "%s: a NULL array for %zu values", #fn, (size_t)(n));
+#define CHECK_ARRAY(fn, ptr, n)                                        \
+    {                                                                  \
+        char why_[128];                                                \
+        if (adxl_null_array(#fn, (ptr), (size_t)(n), why_, sizeof why_)) \
+            return fail(c, "%s", why_);                                \
+    }
 
 /* ---- Var.check() ----------------------------------------------------------- */
 /* 0 if x is valid for variable vr, else 1 and why (slave.py's words). */
@@ -323,10 +319,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, s
 {
     ENTER(fmi2SetDebugLogging, MASK_fmi2SetDebugLogging);
     CHECK_ARRAY(fmi2SetDebugLogging, categories, nCategories);
-    const char *unknown = adxl_unknown_category(categories, nCategories, MODEL_LOG_CATEGORIES, MODEL_N_LOG_CATEGORIES);
-    if (unknown)
-        return fail(c, "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)",
-                    unknown);
+    char why[512];
+    if (adxl_bad_categories("fmi2SetDebugLogging", categories, nCategories, MODEL_LOG_CATEGORIES,
+                            MODEL_N_LOG_CATEGORIES, why, sizeof why))
+        return fail(c, "%s", why);
     c->logging_on = loggingOn;
     return fmi2OK;
 }
@@ -336,9 +332,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDef
 {
     ENTER(fmi2SetupExperiment, MASK_fmi2SetupExperiment);
     (void)toleranceDefined, (void)tolerance;
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime)))
-        return fail(c, "fmi2SetupExperiment: startTime = %g, stopTime = %g: need a finite start and stop >= start",
-                    startTime, stopTime);
+    char why[256];
+    if (adxl_bad_experiment("fmi2SetupExperiment", startTime, stopTimeDefined, stopTime, why, sizeof why))
+        return fail(c, "%s", why);
     c->core.time = startTime;
     return fmi2OK;
 }
@@ -573,9 +569,8 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     ENTER(fmi2DoStep, MASK_fmi2DoStep);
     (void)noSetFMUStatePriorToCurrentPoint;
     v = c->core.vals;
-    if (!(communicationStepSize > 0.0) || !isfinite(communicationStepSize) || !isfinite(currentCommunicationPoint))
-        return fail(c, "fmi2DoStep: communication step size h = %g s at t = %g s is invalid (valid: h > 0, finite)",
-                    communicationStepSize, currentCommunicationPoint);
+    if (adxl_bad_step("fmi2DoStep", currentCommunicationPoint, communicationStepSize, why, sizeof why))
+        return fail(c, "%s", why);
     if (c->core.dirty) {
         if (validate(c, MODEL_PARAMETERS, MODEL_N_PARAMETERS, why, sizeof why))
             return model_fail(c, "doStep refused: %s", why);
@@ -590,12 +585,6 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     c->core.stale = 0;
     c->core.time = currentCommunicationPoint + communicationStepSize;
     return fmi2OK;
-}
-
-fmi2Status fmi2CancelStep(fmi2Component component)
-{
-    ENTER(fmi2CancelStep, ST_ANY_BUT_FATAL);
-    return fail(c, "fmi2CancelStep: doStep is synchronous, nothing to cancel");
 }
 
 /* ---- FMU states -------------------------------------------------------------- */
@@ -734,38 +723,10 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte seria
     return fmi2OK;
 }
 
-/* ---- what this FMU does not provide ------------------------------------------ */
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component component, const fmi2ValueReference vUnknown_ref[],
-                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
-{
-    ENTER(fmi2GetDirectionalDerivative, ST_ANY_BUT_FATAL);
-    (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown, (void)dvUnknown;
-    return fail(c, "fmi2GetDirectionalDerivative is not provided by this FMU");
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
-{
-    ENTER(fmi2SetRealInputDerivatives, ST_ANY_BUT_FATAL);
-    (void)vr, (void)nvr, (void)order, (void)value;
-    return fail(c, "fmi2SetRealInputDerivatives: canInterpolateInputs is false");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[])
-{
-    ENTER(fmi2GetRealOutputDerivatives, ST_ANY_BUT_FATAL);
-    (void)vr, (void)nvr, (void)order, (void)value;
-    return fail(c, "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0");
-}
-
-fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value)
-{
-    ENTER(fmi2GetStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    return fail(c, "fmi2GetStatus: doStep never returns fmi2Pending");
-}
+/* ---- what this FMU does not provide (fmi_front.h) ---------------------------- */
+#define ADXL_STUB_ENTER(fn, mask) ENTER(fn, mask)
+#define ADXL_STUB_REFUSE(fn) return fail(c, "%s", ADXL_WHY_##fn)
+ADXL_FMI2_STUBS
 
 fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value)
 {
@@ -775,25 +736,4 @@ fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fm
         return fail(c, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is provided");
     *value = c->core.time;
     return fmi2OK;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value)
-{
-    ENTER(fmi2GetIntegerStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    return fail(c, "fmi2GetIntegerStatus: no integer status is defined");
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    ENTER(fmi2GetBooleanStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    return fail(c, "fmi2GetBooleanStatus: no boolean status is provided");
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value)
-{
-    ENTER(fmi2GetStringStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    return fail(c, "fmi2GetStringStatus: doStep never returns fmi2Pending");
 }

@@ -20,6 +20,7 @@
 
 #include "fmi2Functions.h"
 #include "fmi2_states.h"
+#include "fmi_front.h"
 
 /* ---- the inner (pythonfmu) library, loaded once per process ------------- */
 #define INNER_FUNCTIONS(X) \
@@ -115,17 +116,9 @@ static void host_log(Guard *g, fmi2Status status, const char *category, const ch
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    /* The message goes as the format itself (hosts such as fmpy do not expand
-     * arguments), with every '%' doubled so that hosts that do expand print it. */
     char escaped[4096];
-    size_t j = 0;
-    for (size_t i = 0; msg[i] && j + 2 < sizeof escaped; i++) {
-        if (msg[i] == '%')
-            escaped[j++] = '%';
-        escaped[j++] = msg[i];
-    }
-    escaped[j] = 0;
-    g->host.logger(g->host.componentEnvironment, g->name, status, category, escaped);
+    g->host.logger(g->host.componentEnvironment, g->name, status, category,
+                   adxl_escape_percent(msg, escaped, sizeof escaped));
 }
 
 /* pythonfmu's logger: note errors, pass the message on (errors always). */
@@ -166,12 +159,14 @@ static fmi2Status settle(Guard *g, fmi2Status s)
     return s;
 }
 
-#define CHECK_ARRAY(fn, ptr, n)                                                           \
-    if ((n) > 0 && !(ptr)) {                                                              \
-        host_log(g, fmi2Error, "logStatusError", "%s: a NULL array for %zu values", #fn, \
-                 (size_t)(n));                                                            \
-        g->state = ST_ERROR;                                                              \
-        return fmi2Error;                                                                 \
+#define CHECK_ARRAY(fn, ptr, n)                                            \
+    {                                                                      \
+        char why_[128];                                                    \
+        if (adxl_null_array(#fn, (ptr), (size_t)(n), why_, sizeof why_)) { \
+            host_log(g, fmi2Error, "logStatusError", "%s", why_);          \
+            g->state = ST_ERROR;                                           \
+            return fmi2Error;                                              \
+        }                                                                  \
     }
 
 /* ---- the FMI 2.0 API ------------------------------------------------------ */
@@ -232,10 +227,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 {
     GUARD(fmi2SetDebugLogging, MASK_fmi2SetDebugLogging);
     CHECK_ARRAY(fmi2SetDebugLogging, categories, nCategories);
-    const char *unknown = adxl_unknown_category(categories, nCategories, LOG_CATEGORIES, N_LOG_CATEGORIES);
-    if (unknown) {
-        host_log(g, fmi2Error, "logStatusError",
-                 "fmi2SetDebugLogging: unknown log category '%s' (see LogCategories in modelDescription.xml)", unknown);
+    char why[512];
+    if (adxl_bad_categories("fmi2SetDebugLogging", categories, nCategories, LOG_CATEGORIES, N_LOG_CATEGORIES, why,
+                            sizeof why)) {
+        host_log(g, fmi2Error, "logStatusError", "%s", why);
         g->state = ST_ERROR;
         return fmi2Error;
     }
@@ -247,10 +242,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     GUARD(fmi2SetupExperiment, MASK_fmi2SetupExperiment);
-    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
-        host_log(g, fmi2Error, "logStatusError",
-                 "fmi2SetupExperiment: startTime = %g, stopTime = %g: need a finite start and stop >= start",
-                 startTime, stopTime);
+    char why[256];
+    if (adxl_bad_experiment("fmi2SetupExperiment", startTime, stopTimeDefined, stopTime, why, sizeof why)) {
+        host_log(g, fmi2Error, "logStatusError", "%s", why);
         g->state = ST_ERROR;
         return fmi2Error;
     }
@@ -450,42 +444,13 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     return settle(g, s);
 }
 
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
-{
-    GUARD(fmi2GetDirectionalDerivative, ST_ANY_BUT_FATAL);
-    (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown, (void)dvUnknown;
-    host_log(g, fmi2Error, "logStatusError", "fmi2GetDirectionalDerivative is not provided by this FMU");
-    return fmi2Error;
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
-{
-    GUARD(fmi2SetRealInputDerivatives, ST_ANY_BUT_FATAL);
-    (void)vr, (void)nvr, (void)order, (void)value;
-    host_log(g, fmi2Error, "logStatusError", "fmi2SetRealInputDerivatives: canInterpolateInputs is false");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[])
-{
-    GUARD(fmi2GetRealOutputDerivatives, ST_ANY_BUT_FATAL);
-    (void)vr, (void)nvr, (void)order, (void)value;
-    host_log(g, fmi2Error, "logStatusError", "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0");
-    return fmi2Error;
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     GUARD(fmi2DoStep, MASK_fmi2DoStep);
-    if (!(communicationStepSize > 0.0) || !isfinite(communicationStepSize) || !isfinite(currentCommunicationPoint)) {
-        host_log(g, fmi2Error, "logStatusError",
-                 "fmi2DoStep: communication step size h = %g s at t = %g s is invalid (valid: h > 0, finite)",
-                 communicationStepSize, currentCommunicationPoint);
+    char why[256];
+    if (adxl_bad_step("fmi2DoStep", currentCommunicationPoint, communicationStepSize, why, sizeof why)) {
+        host_log(g, fmi2Error, "logStatusError", "%s", why);
         g->state = ST_ERROR;
         return fmi2Error;
     }
@@ -494,21 +459,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (s <= fmi2Warning)
         g->time = currentCommunicationPoint + communicationStepSize;
     return s;
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c)
-{
-    GUARD(fmi2CancelStep, ST_ANY_BUT_FATAL);
-    host_log(g, fmi2Error, "logStatusError", "fmi2CancelStep: doStep is synchronous, nothing to cancel");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{
-    GUARD(fmi2GetStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    host_log(g, fmi2Error, "logStatusError", "fmi2GetStatus: doStep never returns fmi2Pending");
-    return fmi2Error;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
@@ -524,26 +474,11 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return fmi2OK;
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{
-    GUARD(fmi2GetIntegerStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    host_log(g, fmi2Error, "logStatusError", "fmi2GetIntegerStatus: no integer status is defined");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    GUARD(fmi2GetBooleanStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    host_log(g, fmi2Error, "logStatusError", "fmi2GetBooleanStatus: no boolean status is provided");
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{
-    GUARD(fmi2GetStringStatus, MASK_fmi2Status);
-    (void)s, (void)value;
-    host_log(g, fmi2Error, "logStatusError", "fmi2GetStringStatus: doStep never returns fmi2Pending");
-    return fmi2Error;
-}
+/* ---- what this FMU does not provide (fmi_front.h) ---------------------------- */
+#define ADXL_STUB_ENTER(fn, mask) \
+    fmi2Component c = component;  \
+    GUARD(fn, mask)
+#define ADXL_STUB_REFUSE(fn)                                              \
+    host_log(g, fmi2Error, "logStatusError", "%s", ADXL_WHY_##fn); \
+    return fmi2Error
+ADXL_FMI2_STUBS

@@ -1,0 +1,131 @@
+/* fmi_front.h: what every C front of this project says and checks alike.
+ *
+ * The fronts: guard.c (before the pythonfmu binary), fmi2.c (the native FMI 2.0
+ * layer) and fmi3.c (the native FMI 3.0 layer).  Beside the state machine
+ * (fmi2_states.h) they share here, in one wording:
+ *   - the log text: a message formatted once, with every '%' doubled for the
+ *     FMI 2.0 logger (a printf-style callback; FMI 3.0's takes the text as is);
+ *   - the argument checks of the API calls (NULL arrays, the experiment's times,
+ *     the communication step, the log categories), each giving the message;
+ *   - the calls these FMUs do not provide, and why (ADXL_FMI2_STUBS).
+ * Version-neutral except ADXL_FMI2_STUBS (defined after fmi2Functions.h only).
+ */
+#ifndef ADXL_FMI_FRONT_H
+#define ADXL_FMI_FRONT_H
+
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include "fmi2_states.h"
+
+/* ---- log text ----------------------------------------------------------------- */
+/* `msg` into `out` (n bytes) with every '%' doubled: an FMI 2.0 logger is
+ * printf-like, and hosts such as fmpy do not expand arguments, so the message
+ * goes as the format itself and reads right in hosts that do expand it. */
+static inline const char *adxl_escape_percent(const char *msg, char *out, size_t n)
+{
+    size_t j = 0;
+    for (size_t i = 0; msg[i] && j + 2 < n; i++) {
+        if (msg[i] == '%')
+            out[j++] = '%';
+        out[j++] = msg[i];
+    }
+    out[j] = 0;
+    return out;
+}
+
+/* ---- argument checks: 0 when fine, else 1 and the message in why --------------- */
+/* fn: the API call's name, as the message starts with it. */
+static inline int adxl_null_array(const char *fn, const void *ptr, size_t count, char *why, size_t n)
+{
+    if (count > 0 && !ptr) {
+        snprintf(why, n, "%s: a NULL array for %zu values", fn, count);
+        return 1;
+    }
+    return 0;
+}
+
+static inline int adxl_bad_experiment(const char *fn, double start, int stop_defined, double stop, char *why,
+                                      size_t n)
+{
+    if (!isfinite(start) || (stop_defined && !(stop >= start))) {
+        snprintf(why, n, "%s: startTime = %g, stopTime = %g: need a finite start and stop >= start", fn, start, stop);
+        return 1;
+    }
+    return 0;
+}
+
+static inline int adxl_bad_step(const char *fn, double t, double h, char *why, size_t n)
+{
+    if (!(h > 0.0) || !isfinite(h) || !isfinite(t)) {
+        snprintf(why, n, "%s: communication step size h = %g s at t = %g s is invalid (valid: h > 0, finite)", fn, h,
+                 t);
+        return 1;
+    }
+    return 0;
+}
+
+static inline int adxl_bad_categories(const char *fn, const char *const names[], size_t count,
+                                      const char *const known[], size_t n_known, char *why, size_t n)
+{
+    const char *unknown = adxl_unknown_category(names, count, known, n_known);
+    if (unknown) {
+        snprintf(why, n, "%s: unknown log category '%s' (see LogCategories in modelDescription.xml)", fn, unknown);
+        return 1;
+    }
+    return 0;
+}
+
+/* ---- the calls these FMUs do not provide ---------------------------------------- */
+/* Why each is refused (one wording for every front; the FMI 3.0 front adds its own). */
+#define ADXL_WHY_fmi2GetDirectionalDerivative "fmi2GetDirectionalDerivative is not provided by this FMU"
+#define ADXL_WHY_fmi2SetRealInputDerivatives "fmi2SetRealInputDerivatives: canInterpolateInputs is false"
+#define ADXL_WHY_fmi2GetRealOutputDerivatives "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder is 0"
+#define ADXL_WHY_fmi2CancelStep "fmi2CancelStep: doStep is synchronous, nothing to cancel"
+#define ADXL_WHY_fmi2GetStatus "fmi2GetStatus: doStep never returns fmi2Pending"
+#define ADXL_WHY_fmi2GetIntegerStatus "fmi2GetIntegerStatus: no integer status is defined"
+#define ADXL_WHY_fmi2GetBooleanStatus "fmi2GetBooleanStatus: no boolean status is provided"
+#define ADXL_WHY_fmi2GetStringStatus "fmi2GetStringStatus: doStep never returns fmi2Pending"
+
+#ifdef fmi2Version
+/* The FMI 2.0 stubs, defined once for every FMI 2.0 front.  The front defines
+ * ADXL_STUB_ENTER(fn, mask) (its instance from `component`, its state check)
+ * and ADXL_STUB_REFUSE(fn) (log ADXL_WHY_##fn, return the status), then
+ * writes ADXL_FMI2_STUBS once. */
+#define ADXL_FMI2_STUB(fn, mask, params, unused)  \
+    fmi2Status fn params                          \
+    {                                             \
+        ADXL_STUB_ENTER(fn, mask);                \
+        unused;                                   \
+        ADXL_STUB_REFUSE(fn);                     \
+    }
+
+#define ADXL_FMI2_STUBS                                                                                             \
+    ADXL_FMI2_STUB(fmi2GetDirectionalDerivative, ST_ANY_BUT_FATAL,                                                  \
+                   (fmi2Component component, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,             \
+                    const fmi2ValueReference vKnown_ref[], size_t nKnown, const fmi2Real dvKnown[],                \
+                    fmi2Real dvUnknown[]),                                                                         \
+                   ((void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown,             \
+                    (void)dvUnknown))                                                                              \
+    ADXL_FMI2_STUB(fmi2SetRealInputDerivatives, ST_ANY_BUT_FATAL,                                                   \
+                   (fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer order[], \
+                    const fmi2Real value[]),                                                                       \
+                   ((void)vr, (void)nvr, (void)order, (void)value))                                               \
+    ADXL_FMI2_STUB(fmi2GetRealOutputDerivatives, ST_ANY_BUT_FATAL,                                                  \
+                   (fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer order[], \
+                    fmi2Real value[]),                                                                             \
+                   ((void)vr, (void)nvr, (void)order, (void)value))                                               \
+    ADXL_FMI2_STUB(fmi2CancelStep, ST_ANY_BUT_FATAL, (fmi2Component component), (void)0)                            \
+    ADXL_FMI2_STUB(fmi2GetStatus, MASK_fmi2Status,                                                                  \
+                   (fmi2Component component, const fmi2StatusKind s, fmi2Status * value), ((void)s, (void)value))  \
+    ADXL_FMI2_STUB(fmi2GetIntegerStatus, MASK_fmi2Status,                                                           \
+                   (fmi2Component component, const fmi2StatusKind s, fmi2Integer * value), ((void)s, (void)value)) \
+    ADXL_FMI2_STUB(fmi2GetBooleanStatus, MASK_fmi2Status,                                                           \
+                   (fmi2Component component, const fmi2StatusKind s, fmi2Boolean * value), ((void)s, (void)value)) \
+    ADXL_FMI2_STUB(fmi2GetStringStatus, MASK_fmi2Status,                                                            \
+                   (fmi2Component component, const fmi2StatusKind s, fmi2String * value), ((void)s, (void)value))
+#endif
+
+#endif
