@@ -70,8 +70,9 @@ def fmi_headers() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def compile_guard(out: Path) -> Path:
-    """The C guard that fronts every pythonfmu binary (fmu_src/common/guard.c)."""
+def compile_guard(out: Path, guid: str) -> Path:
+    """The C guard that fronts a pythonfmu binary (fmu_src/common/guard.c), for the model of `guid`
+    (one per model: it refuses another GUID and tags its FMU states with it)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))
     from fmu_src.common.description import LOG_CATEGORIES
@@ -80,6 +81,7 @@ def compile_guard(out: Path) -> Path:
     categories = ",".join(f'"{name}"' for name in LOG_CATEGORIES)
     cmd = [
         "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11", f"-DADXL_LOG_CATEGORIES={categories}",
+        f'-DADXL_MODEL_GUID="{guid}"',
         f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
     ]
     subprocess.run(cmd, check=True)
@@ -147,11 +149,11 @@ def build_pythonfmu(identifier: str, package: str, dest: Path, guard: Path | Non
 
 def build_all() -> None:
     BUILD.mkdir(exist_ok=True)
-    guard = compile_guard(BUILD / "obj" / "guard.so")
-    for identifier, package in PYTHON_FMUS.items():
-        if (ROOT / "fmu_src" / package / "slave.py").exists():
-            log(f"building build/{identifier}.fmu")
-            build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
+    for model in MODELS:
+        if (ROOT / "fmu_src" / model.package / "slave.py").exists():
+            log(f"building build/{model.identifier}.fmu")
+            guard = compile_guard(BUILD / "obj" / f"guard_{model.identifier}.so", model.definition.guid)
+            build_pythonfmu(model.identifier, model.package, BUILD / f"{model.identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
     # further steps (the SSP, the native FMUs), one script each, run in name order

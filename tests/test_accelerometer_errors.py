@@ -9,20 +9,21 @@ from harness.fmu import FmuError, Instance
 
 from accel_helpers import G_N, run
 
+# the ranges are inclusive and strictly positive quantities declare their smallest value (issue 14)
 BAD_PARAMETERS = [
-    ("sensitivity_x", 0.0, "> 0"),
-    ("sensitivity_nominal", -0.3, "> 0"),
-    ("bandwidth_y", 0.0, "> 0"),
+    ("sensitivity_x", 0.0, ">= 1e-06"),
+    ("sensitivity_nominal", -0.3, ">= 1e-06"),
+    ("bandwidth_y", 0.0, ">= 1e-06"),
     ("bandwidth_z", math.nan, "not finite"),
-    ("full_scale", -1.0, "> 0"),
-    ("supply_reference", 0.0, "> 0"),
-    ("noise_density_z", 0.0, "> 0"),
-    ("noise_density_x", -1e-6, "> 0"),
+    ("full_scale", -1.0, ">= 0.001"),
+    ("supply_reference", 0.0, ">= 0.001"),
+    ("noise_density_z", 1.5, "<= 1"),
+    ("noise_density_x", -1e-6, ">= 0"),
     ("bias_x", math.inf, "not finite"),
     ("misalignment_xy", math.nan, "not finite"),
     ("channels", 0, ">= 1 and <= 3"),
     ("channels", 4, ">= 1 and <= 3"),
-    ("supply_voltage", 0.0, "> 0"),
+    ("supply_voltage", 0.0, ">= 0.001"),
     ("supply_voltage", math.nan, "not finite"),
 ]
 
@@ -32,7 +33,7 @@ def test_bad_value_refused_at_initialisation(accelerometer_fmu, name, value, why
     with pytest.raises(FmuError) as e:
         Instance(accelerometer_fmu, name="bad", start={name: value})
     err = e.value
-    assert err.call == "fmi2ExitInitializationMode" and err.status == "error"
+    assert err.call.startswith("fmi2Set") and err.status == "error"  # at the set call itself (issue 14)
     text = " ".join(err.messages)
     assert name in text and why in text and repr(value) in text
 
@@ -57,11 +58,11 @@ def test_fixed_parameter_refused_in_step_mode(accelerometer, name, value):
 @pytest.mark.parametrize("name", ["ax_in", "az_in", "temperature", "supply_voltage"])
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
 def test_non_finite_input_fails_the_step(accelerometer, name, value):
+    """Refused at the set call itself (issue 14; at the step before): no output is computed from it."""
     inst = accelerometer()
-    inst.set(**{name: value})
     with pytest.raises(FmuError) as e:
-        inst.step(0.01)
-    assert e.value.call == "fmi2DoStep" and e.value.status == "error"
+        inst.set(**{name: value})
+    assert e.value.call == "fmi2SetReal" and e.value.status == "error"
     assert name in e.value.messages[0] and "not finite" in e.value.messages[0]
 
 

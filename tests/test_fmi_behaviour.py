@@ -81,7 +81,8 @@ def test_a_damaged_serialized_state_is_refused_and_the_instance_recovers(build):
 
 @pytest.mark.parametrize("build", BUILDS)
 def test_a_state_with_an_invalid_parameter_is_refused(build):
-    """Well-formed bytes that hold an out-of-range parameter are not restored."""
+    """Bytes changed to hold an out-of-range parameter are not restored: both builds' checksums
+    refuse them (issue 14: the pythonfmu build's state is checksummed by its guard)."""
     inst = Instance(path(build), name="tampered", start={"noise_enabled": False})
     try:
         blob = bytearray(inst.serialize(inst.get_state()))
@@ -92,7 +93,7 @@ def test_a_state_with_an_invalid_parameter_is_refused(build):
         with pytest.raises(FmuError) as e:
             inst.deserialize(bytes(blob))
         text = " ".join(e.value.messages)
-        assert ("bandwidth_x" in text) if build == "pythonfmu" else ("damaged" in text)
+        assert "damaged" in text
     finally:
         inst.close()
 
@@ -158,10 +159,10 @@ def test_wrong_type_names_the_variable(build):
 
 @pytest.mark.parametrize("build", BUILDS)
 def test_huge_finite_inputs_are_inputs(build):
-    """1e308 + 1e308 overflows a sum; each input is finite all the same."""
+    """The declared maximum input (1e6 m/s^2, issue 14; 1e308 before) on two axes: clipped at the swing."""
     inst = Instance(path(build), name="huge", start={"noise_enabled": False})
     try:
-        inst.set(ax_in=1e308, ay_in=1e308)
+        inst.set(ax_in=1e6, ay_in=1e6)
         out = run(inst, 1, 0.01)[-1]
         assert out[3] == pytest.approx(3.0 - 0.2) and out[4] == pytest.approx(3.0 - 0.2)  # clipped at the swing
     finally:

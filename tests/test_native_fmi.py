@@ -88,7 +88,7 @@ def test_accelerometer_errors_read_the_same(case):
 def test_messages_name_the_variable_value_and_range():
     call, messages = _outcome(native("Accelerometer"), {}, lambda i: i.set(bandwidth_y=2e6))
     assert call == "fmi2SetReal"
-    assert messages == ["Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"]
+    assert messages == ["Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"]
 
 
 def test_percent_in_instance_name_is_escaped_the_same():
@@ -100,7 +100,7 @@ def test_percent_in_instance_name_is_escaped_the_same():
 
 OTHER_CASES = {
     ("GravitySource", "latitude out of range"): (dict(latitude=100.0), None),
-    ("GravitySource", "tunable refused in step"): ({}, lambda i: i.set(gamma_equator=0.0)),
+    ("GravitySource", "tunable refused in step"): ({}, lambda i: i.set(gamma_equator=-1.0)),
     ("GravitySource", "no inputs, h < 0"): ({}, lambda i: i.step(-1.0)),
     ("ArduinoADC", "bits fixed"): ({}, lambda i: i.set(bits=12)),
     ("ArduinoADC", "bits out of range"): (dict(bits=30), None),
@@ -161,10 +161,9 @@ def test_error_state_and_the_ways_out():
         good = inst.get_state()
         _step(inst, 5)
         after = inst.get(*OUT)
-        inst.set(ax_in=math.nan)
-        with pytest.raises(FmuError):
-            inst.step(0.001)
-        # reading is allowed in the error state; the refused step changed nothing
+        with pytest.raises(FmuError):  # refused at the set call (issue 14), in the error state after it
+            inst.set(ax_in=math.nan)
+        # reading is allowed in the error state; the refused value changed nothing
         assert _bits(inst.get(*OUT)) == _bits(after)
         with pytest.raises(FmuError, match="not allowed in state error"):
             inst.set(ax_in=0.0)
@@ -172,9 +171,8 @@ def test_error_state_and_the_ways_out():
         inst.time = 0.0
         _step(inst, 5)
         assert _bits(inst.get(*OUT)) == _bits(after)
-        inst.set(ax_in=math.nan)
         with pytest.raises(FmuError):
-            inst.step(0.001)
+            inst.set(ax_in=math.nan)
         bad = inst.get_state()
         with pytest.raises(FmuError, match="saved in an error state"):
             inst.set_state(bad)
@@ -324,8 +322,8 @@ def test_values_in_messages_are_pythons_repr():
             assert e.value.messages == [f"Accelerometer 'r': bias_x = {x!r} is out of range (valid: >= -100 and <= 100 g); keeps 0.0"]
             inst.set_state(saved)
         small = [-5e-324, -1e-05, -0.0001, -0.00012345, -1.0, -2.5e-310] + [-abs(x) * 1e-200 for x in randoms[:100]]
-        for x in small:  # negative: below bandwidth_x's exclusive minimum 0, tiny exponents too
+        for x in small:  # negative: below bandwidth_x's minimum 1e-06, tiny exponents too
             with pytest.raises(FmuError) as e:
                 inst.set(bandwidth_x=x)
-            assert e.value.messages == [f"Accelerometer 'r': bandwidth_x = {x!r} is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"]
+            assert e.value.messages == [f"Accelerometer 'r': bandwidth_x = {x!r} is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"]
             inst.set_state(saved)

@@ -43,6 +43,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 {
     Slave *c;
     const char *name = instanceName ? instanceName : "";
+    char why[512], escaped[1024];
     (void)fmuResourceLocation, (void)visible;
     if (!functions || !functions->logger)
         return NULL;
@@ -51,10 +52,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "this FMU supports co-simulation only (fmuType must be fmi2CoSimulation)");
         return NULL;
     }
-    if (!fmuGUID || strcmp(fmuGUID, MODEL_GUID) != 0) {
+    if (adxl_bad_instance_name("fmi2Instantiate", instanceName, why, sizeof why) ||
+        adxl_bad_guid("fmi2Instantiate", fmuGUID, MODEL_GUID, why, sizeof why)) {
         functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                          "fmi2Instantiate: the GUID given is not this FMU's " MODEL_GUID
-                          " (a modelDescription.xml of another build?)");
+                          adxl_escape_percent(why, escaped, sizeof escaped));
         return NULL;
     }
     c = slave_new(name, TYPE_NAMES, loggingOn);

@@ -16,9 +16,15 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "fmi2_states.h"
+
+/* The latest communication point any FMU accepts, |t| <= ADXL_MAX_TIME s: MAX_TIME of
+ * fmu_src/common/variables.py, its one home (tests/test_declared_ranges.py checks they agree). */
+#define ADXL_MAX_TIME 1e18
 
 /* ---- log text ----------------------------------------------------------------- */
 /* `msg` into `out` (n bytes) with every '%' doubled: an FMI 2.0 logger is
@@ -54,6 +60,10 @@ static inline int adxl_bad_experiment(const char *fn, double start, int stop_def
         snprintf(why, n, "%s: startTime = %g, stopTime = %g: need a finite start and stop >= start", fn, start, stop);
         return 1;
     }
+    if (!(fabs(start) <= ADXL_MAX_TIME)) {
+        snprintf(why, n, "%s: startTime = %g s is out of range (valid: |startTime| <= %g s)", fn, start, ADXL_MAX_TIME);
+        return 1;
+    }
     return 0;
 }
 
@@ -64,7 +74,53 @@ static inline int adxl_bad_step(const char *fn, double t, double h, char *why, s
                  t);
         return 1;
     }
+    if (!(fabs(t) <= ADXL_MAX_TIME) || !(fabs(t + h) <= ADXL_MAX_TIME)) {
+        snprintf(why, n, "%s: the step from t = %g s to t + h = %g s is out of range (valid: |t|, |t + h| <= %g s)", fn,
+                 t, t + h, ADXL_MAX_TIME);
+        return 1;
+    }
     return 0;
+}
+
+/* Instantiation: FMI 2.0 (2.1.5) and 3.0 forbid a NULL instance name; the GUID (FMI 3.0: the
+ * instantiationToken) must be the one of this FMU's modelDescription.xml. */
+static inline int adxl_bad_instance_name(const char *fn, const char *name, char *why, size_t n)
+{
+    if (!name) {
+        snprintf(why, n, "%s: instanceName is NULL (FMI requires a name for the instance)", fn);
+        return 1;
+    }
+    return 0;
+}
+
+static inline int adxl_bad_guid(const char *fn, const char *given, const char *expected, char *why, size_t n)
+{
+    if (!given || strcmp(given, expected) != 0) {
+        snprintf(why, n, "%s: the GUID given is not this FMU's %s (a modelDescription.xml of another build?)", fn,
+                 expected);
+        return 1;
+    }
+    return 0;
+}
+
+/* ---- state checksums ------------------------------------------------------------ */
+/* FNV-1a (64 bit) of n bytes, from `seed` (0: the standard offset basis). */
+static inline uint64_t adxl_fnv1a(const void *data, size_t n, uint64_t seed)
+{
+    const unsigned char *p = (const unsigned char *)data;
+    uint64_t h = seed ? seed : UINT64_C(0xcbf29ce484222325);
+    for (size_t i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= UINT64_C(0x100000001b3);
+    }
+    return h;
+}
+
+/* The tag a model's in-memory FMU states start with: one per model and front (`kind`), so
+ * that a state handle of another model or front is refused instead of read past its end. */
+static inline uint64_t adxl_state_magic(const char *kind, const char *guid)
+{
+    return adxl_fnv1a(guid, strlen(guid), adxl_fnv1a(kind, strlen(kind), 0));
 }
 
 static inline int adxl_bad_categories(const char *fn, const char *const names[], size_t count,

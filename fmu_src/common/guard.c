@@ -95,10 +95,23 @@ typedef struct {
 } Guard;
 
 typedef struct {
+    uint64_t magic; /* GUARD_MAGIC: a handle of another model or of a native FMU is refused */
     fmi2FMUstate inner;
     int state;
     double time;
 } SavedState;
+
+/* The GUID of the model this guard fronts (build.py compiles one guard per model). */
+#ifndef ADXL_MODEL_GUID
+#error "compile with -DADXL_MODEL_GUID='\"{...}\"' (build.py does)"
+#endif
+#define GUARD_MAGIC adxl_state_magic("adxl guard state", ADXL_MODEL_GUID)
+
+static SavedState *saved_of(fmi2FMUstate state)
+{
+    SavedState *saved = (SavedState *)state;
+    return saved && saved->magic == GUARD_MAGIC && saved->inner ? saved : NULL;
+}
 
 /* The LogCategories of modelDescription.xml (build.py passes them from
  * fmu_src/common/description.py, their one home). */
@@ -119,6 +132,19 @@ static void host_log(Guard *g, fmi2Status status, const char *category, const ch
     char escaped[4096];
     g->host.logger(g->host.componentEnvironment, g->name, status, category,
                    adxl_escape_percent(msg, escaped, sizeof escaped));
+}
+
+/* An error of the guard itself: logged, and the instance enters the error state (as fmi2.c's fail). */
+static fmi2Status guard_fail(Guard *g, const char *fmt, ...)
+{
+    char msg[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    host_log(g, fmi2Error, "logStatusError", "%s", msg);
+    g->state = ST_ERROR;
+    return fmi2Error;
 }
 
 /* pythonfmu's logger: note errors, pass the message on (errors always). */
@@ -178,17 +204,26 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
     Guard *g;
+    char why[1200], escaped[2400];
+    const char *name = instanceName ? instanceName : "";
     pthread_once(&inner_once, load_inner);
     if (!functions || !functions->logger)
         return NULL;
+    /* the message goes as the logger's format itself, every '%' doubled (fmi_front.h) */
     if (!inner.handle) {
-        functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",
-                          inner.error);
+        functions->logger(functions->componentEnvironment, name, fmi2Fatal, "logStatusFatal",
+                          adxl_escape_percent(inner.error, escaped, sizeof escaped));
         return NULL;
     }
     if (fmuType != fmi2CoSimulation) {
-        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s",
+        functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
                           "this FMU supports co-simulation only (fmuType must be fmi2CoSimulation)");
+        return NULL;
+    }
+    if (adxl_bad_instance_name("fmi2Instantiate", instanceName, why, sizeof why) ||
+        adxl_bad_guid("fmi2Instantiate", fmuGUID, ADXL_MODEL_GUID, why, sizeof why)) {
+        functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                          adxl_escape_percent(why, escaped, sizeof escaped));
         return NULL;
     }
     g = (Guard *)calloc(1, sizeof *g);
@@ -196,7 +231,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     g->host = *functions;
     g->logging_on = loggingOn;
-    snprintf(g->name, sizeof g->name, "%s", instanceName ? instanceName : "");
+    snprintf(g->name, sizeof g->name, "%s", instanceName);
     g->callbacks.logger = inner_log;
     g->callbacks.allocateMemory = calloc;
     g->callbacks.freeMemory = free;
@@ -316,10 +351,13 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     GUARD(fmi2GetFMUstate, MASK_fmi2FMUstate);
     CHECK_ARRAY(fmi2GetFMUstate, FMUstate, 1);
     SavedState *saved = (SavedState *)*FMUstate;
+    if (saved && saved->magic != GUARD_MAGIC)
+        return guard_fail(g, "fmi2GetFMUstate: the state given to overwrite is not one of this FMU");
     if (!saved) {
         saved = (SavedState *)calloc(1, sizeof *saved);
         if (!saved)
-            return fmi2Error;
+            return guard_fail(g, "fmi2GetFMUstate: out of memory");
+        saved->magic = GUARD_MAGIC;
     } else if (saved->inner) {
         inner.fmi2FreeFMUstate(g->inner, &saved->inner);
         saved->inner = NULL;
@@ -334,15 +372,11 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
     GUARD(fmi2SetFMUstate, MASK_fmi2FMUstate);
-    SavedState *saved = (SavedState *)FMUstate;
-    if (!saved || !saved->inner) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SetFMUstate: no state given");
-        return fmi2Error;
-    }
-    if (saved->state == ST_ERROR || saved->state == ST_FATAL) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SetFMUstate: that state was saved in an error state");
-        return fmi2Error;
-    }
+    SavedState *saved = saved_of(FMUstate);
+    if (!saved)
+        return guard_fail(g, "fmi2SetFMUstate: no state of this FMU given");
+    if (saved->state == ST_ERROR || saved->state == ST_FATAL)
+        return guard_fail(g, "fmi2SetFMUstate: that state was saved in an error state");
     fmi2Status s = settle(g, inner.fmi2SetFMUstate(g->inner, saved->inner));
     if (s <= fmi2Warning) {
         g->state = saved->state;
@@ -357,27 +391,38 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     if (!FMUstate || !*FMUstate)
         return fmi2OK;
     SavedState *saved = (SavedState *)*FMUstate;
+    if (saved->magic != GUARD_MAGIC)
+        return guard_fail(g, "fmi2FreeFMUstate: not a state of this FMU (left alone)");
     fmi2Status s = fmi2OK;
     if (saved->inner)
         s = inner.fmi2FreeFMUstate(g->inner, &saved->inner);
+    saved->magic = 0;
     free(saved);
     *FMUstate = NULL;
     return s;
 }
 
-/* Serialized form: one byte of guard state, the last successful time (8 bytes),
- * then pythonfmu's bytes. */
-#define HEAD (1 + sizeof(double))
+/* Serialized form: a tag, a checksum of everything after it (seeded with the GUID, so that
+ * damaged bytes and another model's state are refused, as the native FMUs refuse them), one
+ * byte of guard state, the last successful time (8 bytes), then pythonfmu's bytes. */
+#define SERIAL_TAG "ADXLGUARDSTATE01"
+#define TAG_BYTES 16
+#define SUMMED (TAG_BYTES + 8) /* where the checksummed bytes start */
+#define HEAD (SUMMED + 1 + sizeof(double))
+
+static uint64_t serial_checksum(const fmi2Byte *bytes, size_t size)
+{
+    return adxl_fnv1a(bytes + SUMMED, size - SUMMED, GUARD_MAGIC);
+}
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
     GUARD(fmi2SerializedFMUstateSize, MASK_fmi2FMUstate);
-    SavedState *saved = (SavedState *)FMUstate;
+    CHECK_ARRAY(fmi2SerializedFMUstateSize, size, 1);
+    SavedState *saved = saved_of(FMUstate);
     size_t n = 0;
-    if (!saved || !saved->inner || !size) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SerializedFMUstateSize: no state given");
-        return fmi2Error;
-    }
+    if (!saved)
+        return guard_fail(g, "fmi2SerializedFMUstateSize: no state of this FMU given");
     fmi2Status s = settle(g, inner.fmi2SerializedFMUstateSize(g->inner, saved->inner, &n));
     *size = n + HEAD;
     return s;
@@ -386,35 +431,41 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
 {
     GUARD(fmi2SerializeFMUstate, MASK_fmi2FMUstate);
-    SavedState *saved = (SavedState *)FMUstate;
-    if (!saved || !saved->inner || !serializedState || size < HEAD) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2SerializeFMUstate: no state or buffer given");
-        return fmi2Error;
-    }
-    serializedState[0] = (fmi2Byte)saved->state;
-    memcpy(serializedState + 1, &saved->time, sizeof(double));
-    return settle(g, inner.fmi2SerializeFMUstate(g->inner, saved->inner, serializedState + HEAD, size - HEAD));
+    SavedState *saved = saved_of(FMUstate);
+    if (!saved)
+        return guard_fail(g, "fmi2SerializeFMUstate: no state of this FMU given");
+    if (!serializedState || size < HEAD)
+        return guard_fail(g, "fmi2SerializeFMUstate: a buffer of %zu bytes given, more needed",
+                          serializedState ? size : 0);
+    memcpy(serializedState, SERIAL_TAG, TAG_BYTES);
+    serializedState[SUMMED] = (fmi2Byte)saved->state;
+    memcpy(serializedState + SUMMED + 1, &saved->time, sizeof(double));
+    fmi2Status s = settle(g, inner.fmi2SerializeFMUstate(g->inner, saved->inner, serializedState + HEAD, size - HEAD));
+    uint64_t sum = serial_checksum(serializedState, size);
+    memcpy(serializedState + TAG_BYTES, &sum, sizeof sum);
+    return s;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
     GUARD(fmi2DeSerializeFMUstate, MASK_fmi2FMUstate);
+    CHECK_ARRAY(fmi2DeSerializeFMUstate, FMUstate, 1);
     int st;
-    if (!serializedState || size <= HEAD || !FMUstate) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate: %zu bytes is not a state", size);
-        g->state = ST_ERROR;
-        return fmi2Error;
-    }
-    st = (unsigned char)serializedState[0];
-    if (st != ST_INSTANTIATED && st != ST_INIT && st != ST_STEP && st != ST_TERMINATED) {
-        host_log(g, fmi2Error, "logStatusError", "fmi2DeSerializeFMUstate: not a state of this FMU (tag %d)", st);
-        g->state = ST_ERROR;
-        return fmi2Error;
-    }
+    uint64_t sum;
+    if (!serializedState || size <= HEAD)
+        return guard_fail(g, "fmi2DeSerializeFMUstate: %zu bytes is not a state of this FMU", serializedState ? size : 0);
+    if (memcmp(serializedState, SERIAL_TAG, TAG_BYTES) != 0)
+        return guard_fail(g, "fmi2DeSerializeFMUstate: not a serialized state of a pythonfmu adxl-fmu FMU");
+    memcpy(&sum, serializedState + TAG_BYTES, sizeof sum);
+    if (sum != serial_checksum(serializedState, size))
+        return guard_fail(g, "fmi2DeSerializeFMUstate: the bytes do not hold a valid state (damaged or not of this FMU)");
+    st = (unsigned char)serializedState[SUMMED];
+    if (st != ST_INSTANTIATED && st != ST_INIT && st != ST_STEP && st != ST_TERMINATED)
+        return guard_fail(g, "fmi2DeSerializeFMUstate: not a state of this FMU (tag %d)", st);
     SavedState *saved = (SavedState *)calloc(1, sizeof *saved);
     if (!saved)
-        return fmi2Error;
+        return guard_fail(g, "fmi2DeSerializeFMUstate: out of memory");
     fmi2Status s = inner.fmi2DeSerializeFMUstate(g->inner, serializedState + HEAD, size - HEAD, &saved->inner);
     if (s > fmi2Warning || g->flagged) {
         free(saved);
@@ -436,8 +487,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         free(saved);
         return settle(g, fmi2Error);
     }
+    saved->magic = GUARD_MAGIC;
     saved->state = st;
-    memcpy(&saved->time, serializedState + 1, sizeof(double));
+    memcpy(&saved->time, serializedState + SUMMED + 1, sizeof(double));
     if (*FMUstate)
         fmi2FreeFMUstate(c, FMUstate);
     *FMUstate = saved;
@@ -478,7 +530,5 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 #define ADXL_STUB_ENTER(fn, mask) \
     fmi2Component c = component;  \
     GUARD(fn, mask)
-#define ADXL_STUB_REFUSE(fn)                                              \
-    host_log(g, fmi2Error, "logStatusError", "%s", ADXL_WHY_##fn); \
-    return fmi2Error
+#define ADXL_STUB_REFUSE(fn) return guard_fail(g, "%s", ADXL_WHY_##fn)
 ADXL_FMI2_STUBS

@@ -73,7 +73,8 @@ typedef struct {
     Core core;
 } Saved; /* followed by the model's bytes */
 
-static const uint64_t SAVED_MAGIC = UINT64_C(0x31544e5354584441); /* "ADXSTNT1" */
+/* The tag of this model's saved states (a state of another model's FMU is refused). */
+#define SAVED_MAGIC adxl_state_magic("adxl native state", MODEL_GUID)
 #define SERIAL_MAGIC "ADXLNATIVESTATE1"
 
 static Model *saved_model(Saved *s) { return (Model *)((char *)s + MODEL_OFFSET(Saved)); }
@@ -238,12 +239,17 @@ static int check_value(int vr, double x, char *why, size_t n)
 }
 
 /* The first invalid value among the listed variables (slave.py's _validate). */
-static int validate(const Slave *c, const int *vrs, int count, char *why, size_t n)
+static int validate_vals(const double *vals, const int *vrs, int count, char *why, size_t n)
 {
     for (int i = 0; i < count; i++)
-        if (check_value(vrs[i], c->core.vals[vrs[i]], why, n))
+        if (check_value(vrs[i], vals[vrs[i]], why, n))
             return 1;
     return 0;
+}
+
+static int validate(const Slave *c, const int *vrs, int count, char *why, size_t n)
+{
+    return validate_vals(c->core.vals, vrs, count, why, n);
 }
 
 static const char *type_name(const Slave *c, int type) { return c->type_names[type]; }
@@ -431,6 +437,8 @@ static double value_at(SetArray x, int type, size_t i)
     }
 }
 
+/* Every value is checked here, in every mode (MODEL.md, "Values and ranges"): a value out of
+ * its range, NaN or infinite refuses the whole call, and every previous value is kept. */
 static int set_values(Slave *c, int type, const unsigned int vr[], size_t nvr, SetArray x)
 {
     char bad[512], why[1024], r1[32], r2[32];
@@ -438,7 +446,10 @@ static int set_values(Slave *c, int type, const unsigned int vr[], size_t nvr, S
     int fast = 1;
     for (size_t i = 0; i < nvr && fast; i++)
         fast = vr[i] < MODEL_N_VARS && MODEL_VARS[vr[i]].causality == ADXL_INPUT && MODEL_VARS[vr[i]].type == type;
-    if (fast) { /* the hot path: inputs every step, checked at doStep */
+    if (fast) { /* the hot path: inputs every step */
+        for (size_t i = 0; i < nvr; i++)
+            if (check_value((int)vr[i], value_at(x, type, i), why, sizeof why))
+                return model_fail(c, "%s; keeps %s", why, value_repr((int)vr[i], vals[vr[i]], r2));
         for (size_t i = 0; i < nvr; i++)
             vals[vr[i]] = value_at(x, type, i);
         c->core.stale = 1;
@@ -451,15 +462,14 @@ static int set_values(Slave *c, int type, const unsigned int vr[], size_t nvr, S
         const AdxlVar *v = &MODEL_VARS[vr[i]];
         if (v->causality == ADXL_OUTPUT)
             return model_fail(c, "%s is an output and cannot be set", v->name);
-        if (v->causality == ADXL_PARAMETER && (c->core.mode == MODE_STEP || c->core.mode == MODE_TERMINATED)) {
-            if (!v->tunable)
-                return model_fail(c,
-                                  "%s is a fixed parameter: it can only be set before initialisation ends "
-                                  "(refused %s, keeps %s)",
-                                  v->name, value_repr((int)vr[i], value_at(x, type, i), r1), value_repr((int)vr[i], vals[vr[i]], r2));
-            if (check_value((int)vr[i], value_at(x, type, i), why, sizeof why))
-                return model_fail(c, "%s; keeps %s", why, value_repr((int)vr[i], vals[vr[i]], r2));
-        }
+        if (v->causality == ADXL_PARAMETER && (c->core.mode == MODE_STEP || c->core.mode == MODE_TERMINATED) &&
+            !v->tunable)
+            return model_fail(c,
+                              "%s is a fixed parameter: it can only be set before initialisation ends "
+                              "(refused %s, keeps %s)",
+                              v->name, value_repr((int)vr[i], value_at(x, type, i), r1), value_repr((int)vr[i], vals[vr[i]], r2));
+        if (check_value((int)vr[i], value_at(x, type, i), why, sizeof why))
+            return model_fail(c, "%s; keeps %s", why, value_repr((int)vr[i], vals[vr[i]], r2));
     }
     for (size_t i = 0; i < nvr; i++) {
         if (MODEL_VARS[vr[i]].causality == ADXL_PARAMETER)
@@ -552,16 +562,7 @@ typedef struct {
     uint64_t checksum; /* FNV-1a of the payload: damaged bytes are refused */
 } SerialHead;
 
-static uint64_t fnv1a(const void *data, size_t n)
-{
-    const unsigned char *p = (const unsigned char *)data;
-    uint64_t h = UINT64_C(0xcbf29ce484222325);
-    for (size_t i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= UINT64_C(0x100000001b3);
-    }
-    return h;
-}
+static uint64_t fnv1a(const void *data, size_t n) { return adxl_fnv1a(data, n, 0); }
 
 static int state_serialized_size(Slave *c, const char *fn, const void *state, size_t *size)
 {
@@ -613,12 +614,11 @@ static int state_deserialize(Slave *c, const char *fn, const unsigned char *in, 
         free(s);
         return fail(c, "%s: the bytes do not hold a valid state (damaged or not of this FMU)", fn);
     }
-    for (int i = 0; i < MODEL_N_PARAMETERS; i++) {
-        char why[512];
-        if (check_value(MODEL_PARAMETERS[i], s->core.vals[MODEL_PARAMETERS[i]], why, sizeof why)) {
-            free(s);
-            return fail(c, "%s: the state's %s", fn, why);
-        }
+    char why[512]; /* no value enters but through its range check (slave.py's _check_state) */
+    if (validate_vals(s->core.vals, MODEL_PARAMETERS, MODEL_N_PARAMETERS, why, sizeof why) ||
+        validate_vals(s->core.vals, MODEL_INPUTS, MODEL_N_INPUTS, why, sizeof why)) {
+        free(s);
+        return fail(c, "%s: the state's %s", fn, why);
     }
     state_free(state);
     *state = s;
