@@ -54,8 +54,9 @@ def _variables() -> tuple[Var, ...]:
         v.append(Var(f"tc_bias_{a}", "parameter", f"Zero-g offset temperature coefficient of the {a} axis", unit="g/K", start=0.0, min=-1.0, max=1.0))
     for a in AXES:
         v.append(Var(f"self_test_{a}", "parameter", f"Self-test output change of the {a} axis at supply_reference (scales with (Vs/Vs_ref)^2)", unit="g", start=_SELF_TEST[a], min=-100.0, max=100.0))
-    v.append(Var("swing_low", "parameter", "Lowest output voltage (output swing)", unit="V", start=0.1, min=0.0, max=V_MAX))
-    v.append(Var("swing_high_margin", "parameter", "Output swing top below Vs", unit="V", start=0.2, min=0.0, max=V_MAX))
+    # at most half the largest supply each: every swing bound leaves a non-empty swing at some supply
+    v.append(Var("swing_low", "parameter", "Lowest output voltage (output swing)", unit="V", start=0.1, min=0.0, max=V_MAX / 2))
+    v.append(Var("swing_high_margin", "parameter", "Output swing top below Vs", unit="V", start=0.2, min=0.0, max=V_MAX / 2))
     v.append(Var("channels", "parameter", "Sensing axes present (1: x only, 2: x and y, 3: all); absent axes output 0", type="Integer", start=3, min=1, max=3, tunable=False))
     v.append(Var("noise_enabled", "parameter", "Noise on", type="Boolean", start=True))
     v.append(Var("seed", "parameter", "Seed of the noise generator (xoshiro256** via splitmix64)", type="Integer", start=1, min=0, max=2147483647, tunable=False))
