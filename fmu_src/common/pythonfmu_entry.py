@@ -27,8 +27,10 @@ def adopt(namespace: dict, module: str, name: str) -> None:
     # pythonfmu runs Py_DECREF on the borrowed PyModule_GetDict once per run: one reference back
     ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
     path = sys.path[0]  # pythonfmu inserted the resources directory (again) before running us
-    while sys.path.count(path) > 1:
-        del sys.path[len(sys.path) - 1 - sys.path[::-1].index(path)]
+    if sys.path.count(path) > 1:
+        # the copy it just inserted goes, with the reference it never released (its
+        # PyUnicode_FromString); the first copy stays where it is
+        ctypes.pythonapi.Py_DecRef(ctypes.py_object(sys.path.pop(0)))
     if name not in namespace:
         cls = getattr(importlib.import_module(module), name)
         namespace[name] = cls  # for pythonfmu's builder (it reads the module's members)
