@@ -140,26 +140,27 @@ def test_state_get_set_and_serialize(adc):
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 @pytest.mark.parametrize("pin", ["vx_in", "vy_in", "vz_in"])
 def test_non_finite_input_is_an_error_naming_it(adc, pin, bad):
+    """Refused at the set call itself (issue 14; at the next step before)."""
     inst = adc()
     inst.step(0.01)
-    inst.set(**{pin: bad})
     with pytest.raises(FmuError) as e:
-        inst.step(0.01)
+        inst.set(**{pin: bad})
     text = " ".join(e.value.messages)
-    assert e.value.call == "fmi2DoStep" and e.value.status == "error"
+    assert e.value.call == "fmi2SetReal" and e.value.status == "error"
     assert pin in text and "not finite" in text and repr(bad) in text
 
 
 @pytest.mark.parametrize(
     "name,value,why",
-    [("bits", 0, ">= 1 and <= 24"), ("bits", 25, ">= 1 and <= 24"), ("vref", 0.0, "> 0"), ("vref", math.nan, "not finite"),
+    [("bits", 0, ">= 1 and <= 24"), ("bits", 25, ">= 1 and <= 24"), ("vref", 0.0, ">= 0.001"), ("vref", math.nan, "not finite"),
      ("noise_lsb", -0.1, ">= 0"), ("seed", -1, ">= 0"), ("vx_in", math.nan, "not finite")],
 )
 def test_bad_values_are_refused_at_initialisation(adc_fmu, name, value, why):
     with pytest.raises(FmuError) as e:
         Instance(adc_fmu, name="bad", start={name: value})
     text = " ".join(e.value.messages)
-    assert e.value.call == "fmi2ExitInitializationMode" and name in text and why in text
+    # at the set call itself (issue 14; at exitInitializationMode before)
+    assert e.value.call.startswith("fmi2Set") and name in text and why in text
 
 
 def test_fixed_parameters_cannot_change_after_initialisation(adc):

@@ -137,7 +137,7 @@ def test_state_get_set_and_serialize(gravity):
 @pytest.mark.parametrize(
     "name,value,why",
     [("latitude", 90.5, ">= -90 and <= 90"), ("latitude", math.nan, "not finite"), ("height", 2e5, "<= 100000"),
-     ("roll", 400.0, "<= 360"), ("gamma_equator", 0.0, "> 0"), ("vibration_frequency", -1.0, ">= 0"),
+     ("roll", 400.0, "<= 360"), ("gamma_equator", -0.1, ">= 0"), ("vibration_frequency", -1.0, ">= 0"),
      ("vibration_amplitude_y", math.inf, "not finite")],
 )
 def test_bad_values_are_refused_naming_the_variable(gravity_fmu, name, value, why):
