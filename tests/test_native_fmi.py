@@ -88,7 +88,9 @@ def test_accelerometer_errors_read_the_same(case):
 def test_messages_name_the_variable_value_and_range():
     call, messages = _outcome(native("Accelerometer"), {}, lambda i: i.set(bandwidth_y=2e6))
     assert call == "fmi2SetReal"
-    assert messages == ["Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"]
+    assert messages == [
+        "Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"
+    ]
 
 
 def test_percent_in_instance_name_is_escaped_the_same():
@@ -325,5 +327,6 @@ def test_values_in_messages_are_pythons_repr():
         for x in small:  # negative: below bandwidth_x's minimum 1e-06, tiny exponents too
             with pytest.raises(FmuError) as e:
                 inst.set(bandwidth_x=x)
-            assert e.value.messages == [f"Accelerometer 'r': bandwidth_x = {x!r} is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"]
+            why = f"bandwidth_x = {x!r} is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"
+            assert e.value.messages == [f"Accelerometer 'r': {why}"]
             inst.set_state(saved)
