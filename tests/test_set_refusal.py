@@ -50,17 +50,20 @@ def _in_mode(path, mode: str, name: str) -> Raw:
 def _refusals(build: str, model: str, mode: str) -> list:
     """For every bad value: (ok, messages, value read back, outputs read back before == after)."""
     out = []
+    r = _in_mode(BUILDS[build](model), mode, "refuse")
+    outputs = [r.vr[o] for o in OUTPUTS[model]]
+    ok, saved, _ = r.call("getFMUstate")
+    assert ok
     for var, values in CASES[model]:
         for x in values:
-            r = _in_mode(BUILDS[build](model), mode, "refuse")
             vr = r.vr[var]
-            getter = "getInteger" if var in ("bits",) else "getReal"
-            before = r.call("getReal", [r.vr[o] for o in OUTPUTS[model]])[1] if mode == "step" else None
+            before = r.call("getReal", outputs)[1] if mode == "step" else None
             ok, _, messages = r.call("setReal", [vr], [x])
-            kept = r.call(getter, [vr])  # allowed in the error state the refusal leaves
-            after = r.call("getReal", [r.vr[o] for o in OUTPUTS[model]])[1] if mode == "step" else None
-            r.free()
+            kept = r.call("getReal", [vr])  # allowed in the error state the refusal leaves
+            after = r.call("getReal", outputs)[1] if mode == "step" else None
             out.append((var, repr(x), ok, messages, kept[0], kept[1], before == after))
+            assert r.call("setFMUstate", saved)[0]  # out of the error state, for the next value
+    r.free()
     return out
 
 
