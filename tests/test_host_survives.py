@@ -42,7 +42,10 @@ else:
     restored, _, _ = dst.call("setFMUstate", good)
     stepped, _, _ = dst.call("doStep", 0.0, 0.001)
     out = dst.call("getReal", [dst.vr[n] for n in case["outputs"]])[1]
-    print(json.dumps({"ok": ok, "messages": messages, "restored": restored, "stepped": stepped, "out": out}))
+    freed, _, free_messages = dst.call("freeFMUstate", foreign)  # not its state: left alone
+    still, _, _ = src.call("setFMUstate", foreign)  # so its owner can still use it
+    print(json.dumps({"ok": ok, "messages": messages, "restored": restored, "stepped": stepped, "out": out,
+                      "freed": freed, "free_messages": free_messages, "still": still}))
 '''
 
 
@@ -81,3 +84,5 @@ def test_a_state_handle_of_another_fmu_is_refused(build, model, src_build, src_m
     assert got["messages"] and "no state of this FMU given" in got["messages"][0]
     assert got["restored"] and got["stepped"]  # its own state brings it back from the error state
     assert all(abs(v) < 10 for v in got["out"])  # finite, sane outputs (NaN fails this too)
+    assert not got["freed"] and "not a state of this FMU (left alone)" in got["free_messages"][0]
+    assert got["still"]

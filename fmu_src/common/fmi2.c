@@ -212,6 +212,8 @@ fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate FMUstate)
 fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *FMUstate)
 {
     ENTER(fmi2FreeFMUstate, MASK_fmi2FMUstate);
+    if (state_foreign(FMUstate))
+        return (fmi2Status)fail(c, "fmi2FreeFMUstate: not a state of this FMU (left alone)");
     state_free(FMUstate);
     return fmi2OK;
 }

@@ -544,9 +544,15 @@ static int state_set(Slave *c, const char *fn, const void *state)
     return ADXL_OK;
 }
 
+/* 0 if *state is NULL or a state of this model, else 1: a handle of another FMU is left alone. */
+static int state_foreign(void *const *state)
+{
+    return state && *state && ((const Saved *)*state)->magic != SAVED_MAGIC;
+}
+
 static void state_free(void **state)
 {
-    if (!state || !*state)
+    if (!state || !*state || state_foreign(state))
         return;
     ((Saved *)*state)->magic = 0;
     free(*state);
