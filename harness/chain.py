@@ -46,14 +46,16 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet
 from tqdm import tqdm
 
+from fmu_src.models import MODELS
+
 from . import presets, ssp_pack
 from .errors import UserError
 from .fmu import FmuError, Instance, fmu_path
 
 Values = Union[None, str, Mapping[str, object], presets.Preset]
 
-# component name in the SSD -> FMU model identifier
-COMPONENTS = {"gravity": "GravitySource", "accelerometer": "Accelerometer", "adc": "ArduinoADC"}
+# component name in the SSD (each model's role in the registry) -> FMU model identifier
+COMPONENTS = {m.role: m.identifier for m in MODELS}
 ROOT = Path(__file__).resolve().parent.parent
 SSP = ROOT / "build" / "KyivBench.ssp"
 
@@ -157,7 +159,8 @@ class Chain:
                 except FmuError as e:
                     raise UserError(f"{name} ({path.name}): {e}") from None
                 outs = [v for v in inst.md.modelVariables if v.causality == "output"]
-                node = _Node(name, inst, [v.name for v in outs if v.type == "Real"], [v.name for v in outs if v.type == "Integer"])
+                node = _Node(name, inst, [v.name for v in outs if v.type == "Real"],
+                             [v.name for v in outs if v.type == "Integer"])
                 for s, sc, ec in feeds:
                     node.in_vrs.append(inst.vr(ec))
                     node.in_src.append((s, self.nodes[s].real_out.index(sc)))
