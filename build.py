@@ -159,11 +159,13 @@ def build_all() -> None:
             build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
-    # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP
-    from tools.build_steps import native, ssp
+    # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP,
+    # the FMI 3.0 FMUs
+    from tools.build_steps import fmi3, native, ssp
 
     ssp.build(BUILD)
     native.build(BUILD / "native")
+    fmi3.build(BUILD / "fmi3")  # the same models as FMI 3.0 FMUs
 
 
 # -- verbs -------------------------------------------------------------------------

@@ -1,7 +1,10 @@
 """modelDescription.xml from a ModelDef: the one writer of FMU interfaces.
 
 Both the pythonfmu FMUs and the native ones get their XML here; only the
-CoSimulation attributes and the list of source files differ.
+CoSimulation attributes and the list of source files differ.  The FMI 3.0
+FMUs get theirs (and sources/buildDescription.xml) from the same ModelDef by
+model_description_fmi3: the same names, units, descriptions, ranges and
+defaults, Real as Float64, Integer as Int32.
 """
 from __future__ import annotations
 
@@ -44,6 +47,30 @@ def _fmt(value) -> str:
 
 def _used_units(defn: ModelDef) -> list[str]:
     return sorted({v.unit for v in defn.variables if v.unit is not None})
+
+
+def _unit_definitions(root: Element, defn: ModelDef) -> None:
+    """UnitDefinitions (the same in FMI 2.0 and 3.0): every unit the variables use."""
+    units = SubElement(root, "UnitDefinitions")
+    for name in _used_units(defn):
+        unit = SubElement(units, "Unit", {"name": name})
+        base = UNITS[name]
+        if base is not None:
+            exps, factor, offset = base
+            attrib = {k: str(e) for k, e in exps.items()}
+            if factor != 1.0:
+                attrib["factor"] = repr(factor)
+            if offset != 0.0:
+                attrib["offset"] = repr(offset)
+            SubElement(unit, "BaseUnit", attrib)
+
+
+def _default_experiment(root: Element, defn: ModelDef) -> None:
+    SubElement(
+        root,
+        "DefaultExperiment",
+        {"startTime": _fmt(defn.start_time), "stopTime": _fmt(defn.stop_time), "stepSize": _fmt(defn.step_size)},
+    )
 
 
 def _scalar(var: Var, vr: int) -> Element:
@@ -106,28 +133,13 @@ def model_description(
         for name in sources:
             SubElement(files, "File", {"name": name})
 
-    units = SubElement(root, "UnitDefinitions")
-    for name in _used_units(defn):
-        unit = SubElement(units, "Unit", {"name": name})
-        base = UNITS[name]
-        if base is not None:
-            exps, factor, offset = base
-            attrib = {k: str(e) for k, e in exps.items()}
-            if factor != 1.0:
-                attrib["factor"] = repr(factor)
-            if offset != 0.0:
-                attrib["offset"] = repr(offset)
-            SubElement(unit, "BaseUnit", attrib)
+    _unit_definitions(root, defn)
 
     cats = SubElement(root, "LogCategories")
     for name, text in LOG_CATEGORIES.items():
         SubElement(cats, "Category", {"name": name, "description": text})
 
-    SubElement(
-        root,
-        "DefaultExperiment",
-        {"startTime": _fmt(defn.start_time), "stopTime": _fmt(defn.stop_time), "stepSize": _fmt(defn.step_size)},
-    )
+    _default_experiment(root, defn)
 
     mv = SubElement(root, "ModelVariables")
     index = {}
@@ -154,3 +166,113 @@ def model_description(
 
 def to_bytes(root: Element) -> bytes:
     return parseString(tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
+
+
+# ---- FMI 3.0 ------------------------------------------------------------------------
+# What the native FMI 3.0 FMUs can do (fmu_src/common/fmi3.c): FMI 2.0's COSIMULATION in FMI 3.0's words.
+COSIMULATION_FMI3 = {
+    "needsExecutionTool": "false",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUState": "true",
+    "canSerializeFMUState": "true",
+    "providesDirectionalDerivatives": "false",
+    "providesAdjointDerivatives": "false",
+    "providesPerElementDependencies": "false",
+    "canHandleVariableCommunicationStepSize": "true",
+    "maxOutputDerivativeOrder": "0",
+    "providesIntermediateUpdate": "false",
+    "mightReturnEarlyFromDoStep": "false",
+    "canReturnEarlyAfterIntermediateUpdate": "false",
+    "hasEventMode": "false",
+    "providesEvaluateDiscreteStates": "false",
+}
+
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+TIME_FMI3 = "time"  # the independent variable (value reference: the number of model variables, as fmi3.c reads it)
+
+
+def _variable_fmi3(var: Var, vr: int) -> Element:
+    attrib = {
+        "name": var.name,
+        "valueReference": str(vr),
+        "description": var.description,
+        "causality": var.causality,
+        "variability": var.variability,
+    }
+    if var.causality == "output":
+        attrib["initial"] = "calculated"
+    elif var.causality == "parameter":
+        attrib["initial"] = "exact"
+    if var.unit is not None:
+        attrib["unit"] = var.unit
+    if var.display_unit is not None:
+        attrib["displayUnit"] = var.display_unit
+    if var.min is not None:
+        attrib["min"] = _fmt(var.min)
+    if var.max is not None:
+        attrib["max"] = _fmt(var.max)
+    if var.causality != "output":
+        attrib["start"] = _fmt(var.start)
+    return Element(FMI3_TYPES[var.type], attrib)
+
+
+def model_description_fmi3(defn: ModelDef, generation_tool: str, date: Optional[datetime.datetime] = None) -> Element:
+    """The FMI 3.0 modelDescription.xml of `defn` (co-simulation): instantiationToken = the FMI 2.0 GUID."""
+    date = date or datetime.datetime.now(datetime.timezone.utc)
+    root = Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "3.0",
+            "modelName": defn.name,
+            "instantiationToken": defn.guid,
+            "description": defn.description,
+            "author": "adxl-fmu contributors",
+            "version": defn.version,
+            "license": "MIT",
+            "generationTool": generation_tool,
+            "generationDateAndTime": date.isoformat(timespec="seconds").replace("+00:00", "Z"),
+            "variableNamingConvention": "flat",
+        },
+    )
+    SubElement(root, "CoSimulation", {"modelIdentifier": defn.name, **COSIMULATION_FMI3})
+
+    _unit_definitions(root, defn)
+
+    cats = SubElement(root, "LogCategories")
+    for name, text in LOG_CATEGORIES.items():
+        SubElement(cats, "Category", {"name": name, "description": text.replace("fmi2", "fmi3")})
+
+    _default_experiment(root, defn)
+
+    mv = SubElement(root, "ModelVariables")
+    if TIME_FMI3 in defn.names():
+        raise ValueError(f"{defn.name}: a variable is called {TIME_FMI3!r}, the name of FMI 3.0's independent variable")
+    # FMI 3.0 wants the independent variable declared; it takes the value reference after the model's own
+    SubElement(mv, "Float64", {"name": TIME_FMI3, "valueReference": str(len(defn.variables)), "causality": "independent",
+                               "variability": "continuous", "description": "Simulation time (s)"})
+    for vr, var in enumerate(defn.variables):
+        mv.append(_variable_fmi3(var, vr))
+
+    # FMI 3.0 names variables by value reference here (FMI 2.0: by 1-based index)
+    ms = SubElement(root, "ModelStructure")
+    outputs = defn.names("output")
+    for name in outputs:
+        deps = defn.output_dependencies.get(name, ())
+        attrib = {"valueReference": str(defn.vr(name)), "dependencies": " ".join(str(defn.vr(d)) for d in deps)}
+        if deps:
+            attrib["dependenciesKind"] = " ".join("dependent" for _ in deps)
+        SubElement(ms, "Output", attrib)
+    for name in outputs:
+        # no dependencies attribute: depends on every start value (settled filter)
+        SubElement(ms, "InitialUnknown", {"valueReference": str(defn.vr(name))})
+    return root
+
+
+def build_description_fmi3(identifier: str, source_files: Iterable[str], language: str = "C11") -> Element:
+    """sources/buildDescription.xml: how `fmpy compile` (or any importer) builds the FMI 3.0 binary."""
+    root = Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    config = SubElement(root, "BuildConfiguration", {"modelIdentifier": identifier})
+    files = SubElement(config, "SourceFileSet", {"language": language})
+    for name in source_files:
+        SubElement(files, "SourceFile", {"name": name})
+    return root

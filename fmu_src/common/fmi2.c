@@ -12,7 +12,7 @@
 #include "native_slave.h"
 
 #define STATUS fmi2Status
-#define ENTER(fn, mask) SLAVE_ENTER(fn, mask)
+#define ENTER(fn, mask) SLAVE_ENTER(component, fn, mask)
 #define CHECK_ARRAY(fn, ptr, n) SLAVE_CHECK_ARRAY(fn, ptr, n)
 
 _Static_assert((int)fmi2OK == ADXL_OK && (int)fmi2Warning == ADXL_WARNING && (int)fmi2Error == ADXL_ERROR &&
@@ -161,7 +161,7 @@ fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[],
     CHECK_ARRAY(fmi2GetString, value, nvr);
     for (size_t i = 0; i < nvr; i++)
         value[i] = "";
-    return (fmi2Status)get_strings(c, vr, nvr);
+    return (fmi2Status)get_absent(c, "String", vr, nvr);
 }
 
 /* ---- set ---------------------------------------------------------------------- */
@@ -182,7 +182,7 @@ fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[],
     ENTER(fmi2SetString, MASK_fmi2Set);
     CHECK_ARRAY(fmi2SetString, vr, nvr);
     CHECK_ARRAY(fmi2SetString, value, nvr);
-    return (fmi2Status)set_strings(c, vr, nvr);
+    return (fmi2Status)set_absent(c, "String", vr, nvr);
 }
 
 /* ---- step ------------------------------------------------------------------- */

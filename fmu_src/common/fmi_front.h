@@ -7,8 +7,8 @@
  *     FMI 2.0 logger (a printf-style callback; FMI 3.0's takes the text as is);
  *   - the argument checks of the API calls (NULL arrays, the experiment's times,
  *     the communication step, the log categories), each giving the message;
- *   - the calls these FMUs do not provide, and why (ADXL_FMI2_STUBS).
- * Version-neutral except ADXL_FMI2_STUBS (defined after fmi2Functions.h only).
+ *   - the calls these FMUs do not provide, and why (ADXL_FMI2_STUBS, ADXL_FMI3_STUBS).
+ * Version-neutral except the stubs (each defined after its fmiNFunctions.h only).
  */
 #ifndef ADXL_FMI_FRONT_H
 #define ADXL_FMI_FRONT_H
@@ -126,6 +126,118 @@ static inline int adxl_bad_categories(const char *fn, const char *const names[],
                    (fmi2Component component, const fmi2StatusKind s, fmi2Boolean * value), ((void)s, (void)value)) \
     ADXL_FMI2_STUB(fmi2GetStringStatus, MASK_fmi2Status,                                                            \
                    (fmi2Component component, const fmi2StatusKind s, fmi2String * value), ((void)s, (void)value))
+#endif
+
+#ifdef fmi3Version
+/* Why the FMI 3.0 calls these co-simulation FMUs do not provide are refused. */
+#define ADXL_NO_EVENT_MODE ": this FMU has no event mode (hasEventMode is false)"
+#define ADXL_NO_CLOCKS ": this model has no clocks"
+#define ADXL_CS_ONLY ": this FMU supports co-simulation only"
+#define ADXL_WHY_fmi3GetDirectionalDerivative "fmi3GetDirectionalDerivative is not provided by this FMU"
+#define ADXL_WHY_fmi3GetAdjointDerivative "fmi3GetAdjointDerivative is not provided by this FMU"
+#define ADXL_WHY_fmi3GetNumberOfVariableDependencies \
+    "fmi3GetNumberOfVariableDependencies: providesPerElementDependencies is false (see ModelStructure)"
+#define ADXL_WHY_fmi3GetVariableDependencies \
+    "fmi3GetVariableDependencies: providesPerElementDependencies is false (see ModelStructure)"
+#define ADXL_WHY_fmi3EnterConfigurationMode "fmi3EnterConfigurationMode: this model has no structural parameters"
+#define ADXL_WHY_fmi3ExitConfigurationMode "fmi3ExitConfigurationMode: this model has no structural parameters"
+#define ADXL_WHY_fmi3GetClock "fmi3GetClock" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3SetClock "fmi3SetClock" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3GetIntervalDecimal "fmi3GetIntervalDecimal" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3GetIntervalFraction "fmi3GetIntervalFraction" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3GetShiftDecimal "fmi3GetShiftDecimal" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3GetShiftFraction "fmi3GetShiftFraction" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3SetIntervalDecimal "fmi3SetIntervalDecimal" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3SetIntervalFraction "fmi3SetIntervalFraction" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3SetShiftDecimal "fmi3SetShiftDecimal" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3SetShiftFraction "fmi3SetShiftFraction" ADXL_NO_CLOCKS
+#define ADXL_WHY_fmi3EnterEventMode "fmi3EnterEventMode" ADXL_NO_EVENT_MODE
+#define ADXL_WHY_fmi3EvaluateDiscreteStates "fmi3EvaluateDiscreteStates" ADXL_NO_EVENT_MODE
+#define ADXL_WHY_fmi3UpdateDiscreteStates "fmi3UpdateDiscreteStates" ADXL_NO_EVENT_MODE
+#define ADXL_WHY_fmi3EnterStepMode "fmi3EnterStepMode" ADXL_NO_EVENT_MODE
+#define ADXL_WHY_fmi3EnterContinuousTimeMode "fmi3EnterContinuousTimeMode" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3CompletedIntegratorStep "fmi3CompletedIntegratorStep" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3SetTime "fmi3SetTime" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3SetContinuousStates "fmi3SetContinuousStates" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetContinuousStateDerivatives "fmi3GetContinuousStateDerivatives" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetEventIndicators "fmi3GetEventIndicators" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetContinuousStates "fmi3GetContinuousStates" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetNominalsOfContinuousStates "fmi3GetNominalsOfContinuousStates" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetNumberOfEventIndicators "fmi3GetNumberOfEventIndicators" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetNumberOfContinuousStates "fmi3GetNumberOfContinuousStates" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3ActivateModelPartition "fmi3ActivateModelPartition" ADXL_CS_ONLY
+#define ADXL_WHY_fmi3GetOutputDerivatives "fmi3GetOutputDerivatives: maxOutputDerivativeOrder is 0"
+
+/* The FMI 3.0 stubs, as ADXL_FMI2_STUBS (the front's ADXL_STUB_ENTER takes the
+ * instance from `instance`); their arguments go unread. */
+#define ADXL_FMI3_STUB(fn, params)               \
+    fmi3Status fn params                         \
+    {                                            \
+        ADXL_STUB_ENTER(fn, ST_ANY_BUT_FATAL);   \
+        ADXL_STUB_REFUSE(fn);                    \
+    }
+#define ADXL_VRS const fmi3ValueReference valueReferences[], size_t nValueReferences
+#define ADXL_FMI3_STUBS                                                                                              \
+    ADXL_FMI3_STUB(fmi3GetDirectionalDerivative,                                                                    \
+                   (fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,                   \
+                    const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,      \
+                    fmi3Float64 sensitivity[], size_t nSensitivity))                                                \
+    ADXL_FMI3_STUB(fmi3GetAdjointDerivative,                                                                        \
+                   (fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,                   \
+                    const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,      \
+                    fmi3Float64 sensitivity[], size_t nSensitivity))                                                \
+    ADXL_FMI3_STUB(fmi3GetNumberOfVariableDependencies,                                                             \
+                   (fmi3Instance instance, fmi3ValueReference valueReference, size_t * nDependencies))              \
+    ADXL_FMI3_STUB(fmi3GetVariableDependencies,                                                                     \
+                   (fmi3Instance instance, fmi3ValueReference dependent, size_t elementIndicesOfDependent[],        \
+                    fmi3ValueReference independents[], size_t elementIndicesOfIndependents[],                       \
+                    fmi3DependencyKind dependencyKinds[], size_t nDependencies))                                    \
+    ADXL_FMI3_STUB(fmi3EnterConfigurationMode, (fmi3Instance instance))                                             \
+    ADXL_FMI3_STUB(fmi3ExitConfigurationMode, (fmi3Instance instance))                                              \
+    ADXL_FMI3_STUB(fmi3GetClock, (fmi3Instance instance, ADXL_VRS, fmi3Clock values[]))                             \
+    ADXL_FMI3_STUB(fmi3SetClock, (fmi3Instance instance, ADXL_VRS, const fmi3Clock values[]))                       \
+    ADXL_FMI3_STUB(fmi3GetIntervalDecimal,                                                                          \
+                   (fmi3Instance instance, ADXL_VRS, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]))  \
+    ADXL_FMI3_STUB(fmi3GetIntervalFraction, (fmi3Instance instance, ADXL_VRS, fmi3UInt64 counters[],                \
+                                             fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[]))         \
+    ADXL_FMI3_STUB(fmi3GetShiftDecimal, (fmi3Instance instance, ADXL_VRS, fmi3Float64 shifts[]))                    \
+    ADXL_FMI3_STUB(fmi3GetShiftFraction,                                                                            \
+                   (fmi3Instance instance, ADXL_VRS, fmi3UInt64 counters[], fmi3UInt64 resolutions[]))              \
+    ADXL_FMI3_STUB(fmi3SetIntervalDecimal, (fmi3Instance instance, ADXL_VRS, const fmi3Float64 intervals[]))        \
+    ADXL_FMI3_STUB(fmi3SetIntervalFraction,                                                                         \
+                   (fmi3Instance instance, ADXL_VRS, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]))  \
+    ADXL_FMI3_STUB(fmi3SetShiftDecimal, (fmi3Instance instance, ADXL_VRS, const fmi3Float64 shifts[]))              \
+    ADXL_FMI3_STUB(fmi3SetShiftFraction,                                                                            \
+                   (fmi3Instance instance, ADXL_VRS, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]))  \
+    ADXL_FMI3_STUB(fmi3EnterEventMode, (fmi3Instance instance))                                                     \
+    ADXL_FMI3_STUB(fmi3EvaluateDiscreteStates, (fmi3Instance instance))                                             \
+    ADXL_FMI3_STUB(fmi3UpdateDiscreteStates,                                                                        \
+                   (fmi3Instance instance, fmi3Boolean * discreteStatesNeedUpdate,                                 \
+                    fmi3Boolean * terminateSimulation, fmi3Boolean * nominalsOfContinuousStatesChanged,             \
+                    fmi3Boolean * valuesOfContinuousStatesChanged, fmi3Boolean * nextEventTimeDefined,              \
+                    fmi3Float64 * nextEventTime))                                                                   \
+    ADXL_FMI3_STUB(fmi3EnterStepMode, (fmi3Instance instance))                                                      \
+    ADXL_FMI3_STUB(fmi3EnterContinuousTimeMode, (fmi3Instance instance))                                            \
+    ADXL_FMI3_STUB(fmi3CompletedIntegratorStep,                                                                     \
+                   (fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,                            \
+                    fmi3Boolean * enterEventMode, fmi3Boolean * terminateSimulation))                               \
+    ADXL_FMI3_STUB(fmi3SetTime, (fmi3Instance instance, fmi3Float64 time))                                          \
+    ADXL_FMI3_STUB(fmi3SetContinuousStates,                                                                         \
+                   (fmi3Instance instance, const fmi3Float64 continuousStates[], size_t nContinuousStates))         \
+    ADXL_FMI3_STUB(fmi3GetContinuousStateDerivatives,                                                               \
+                   (fmi3Instance instance, fmi3Float64 derivatives[], size_t nContinuousStates))                    \
+    ADXL_FMI3_STUB(fmi3GetEventIndicators,                                                                          \
+                   (fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators))                 \
+    ADXL_FMI3_STUB(fmi3GetContinuousStates,                                                                         \
+                   (fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates))               \
+    ADXL_FMI3_STUB(fmi3GetNominalsOfContinuousStates,                                                               \
+                   (fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates))                       \
+    ADXL_FMI3_STUB(fmi3GetNumberOfEventIndicators, (fmi3Instance instance, size_t * nEventIndicators))              \
+    ADXL_FMI3_STUB(fmi3GetNumberOfContinuousStates, (fmi3Instance instance, size_t * nContinuousStates))            \
+    ADXL_FMI3_STUB(fmi3ActivateModelPartition,                                                                      \
+                   (fmi3Instance instance, fmi3ValueReference clockReference, fmi3Float64 activationTime))          \
+    ADXL_FMI3_STUB(fmi3GetOutputDerivatives, (fmi3Instance instance, ADXL_VRS, const fmi3Int32 orders[],            \
+                                              fmi3Float64 values[], size_t nValues))
 #endif
 
 #endif

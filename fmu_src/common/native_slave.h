@@ -201,9 +201,9 @@ static int refuse(Slave *c, const char *fn)
     return ADXL_ERROR;
 }
 
-/* The front's API entry: the instance `c` from `component`, the state checked. */
-#define SLAVE_ENTER(fn, mask)                  \
-    Slave *c = (Slave *)component;             \
+/* The front's API entry: the instance `c` from its handle, the state checked. */
+#define SLAVE_ENTER(handle, fn, mask)          \
+    Slave *c = (Slave *)(handle);              \
     if (!c)                                    \
         return (STATUS)ADXL_ERROR;             \
     if (c->core.state == ST_FATAL)             \
@@ -395,15 +395,16 @@ static void vr_list(const unsigned int vr[], size_t nvr, char *out, size_t n)
     snprintf(out + len, n - len, "]");
 }
 
-/* A String read: refused (these models have none); the error state left alone. */
-static int get_strings(Slave *c, const unsigned int vr[], size_t nvr)
+/* A read of a type these models have none of (String; FMI 3.0's Float32, Int8,
+ * ...): refused, the error state left alone. */
+static int get_absent(Slave *c, const char *type, const unsigned int vr[], size_t nvr)
 {
     char list[512];
     if (nvr == 0)
         return ADXL_OK;
     int state = c->core.state;
     vr_list(vr, nvr, list, sizeof list);
-    model_fail(c, "getString: this model has no String variables (asked for %s)", list);
+    model_fail(c, "get%s: this model has no %s variables (asked for %s)", type, type, list);
     if (state == ST_ERROR)
         c->core.state = state;
     return ADXL_ERROR;
@@ -470,14 +471,14 @@ static int set_values(Slave *c, int type, const unsigned int vr[], size_t nvr, S
     return ADXL_OK;
 }
 
-/* A String write: refused (these models have none). */
-static int set_strings(Slave *c, const unsigned int vr[], size_t nvr)
+/* A write of a type these models have none of: refused. */
+static int set_absent(Slave *c, const char *type, const unsigned int vr[], size_t nvr)
 {
     char list[512];
     if (nvr == 0)
         return ADXL_OK;
     vr_list(vr, nvr, list, sizeof list);
-    return model_fail(c, "setString: this model has no String variables (value references %s)", list);
+    return model_fail(c, "set%s: this model has no %s variables (value references %s)", type, type, list);
 }
 
 /* ---- step ------------------------------------------------------------------- */
