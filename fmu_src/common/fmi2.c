@@ -57,7 +57,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           " (a modelDescription.xml of another build?)");
         return NULL;
     }
-    c = slave_new(name, TYPE_NAMES, loggingOn);
+    c = slave_new(name, "fmi2", TYPE_NAMES, loggingOn);
     if (!c)
         return NULL;
     c->emit = emit;

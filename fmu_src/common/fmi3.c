@@ -93,7 +93,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                    "intermediate update (providesIntermediateUpdate is false)");
         return NULL;
     }
-    c = slave_new(instanceName ? instanceName : "", TYPE_NAMES, loggingOn);
+    c = slave_new(instanceName ? instanceName : "", "fmi3", TYPE_NAMES, loggingOn);
     if (!c)
         return NULL;
     c->emit = emit;

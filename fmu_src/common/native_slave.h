@@ -61,6 +61,7 @@ struct Slave {
     AdxlEmit *emit;
     void *host_env;            /* the host's environment pointer, for emit */
     void (*host_logger)(void); /* the host's logger, cast back by emit */
+    const char *api;               /* "fmi2" or "fmi3": the prefix of the front's names */
     const char *const *type_names; /* the front's names of ADXL_REAL, ADXL_INTEGER, ADXL_BOOLEAN */
     int logging_on;
     char *name;
@@ -195,7 +196,11 @@ static int refuse(Slave *c, const char *fn)
 {
     if (c->host_logger) {
         char text[200];
-        snprintf(text, sizeof text, "%s is not allowed in state %s", fn, adxl_state_name(c->core.state));
+        if (c->core.state == ST_ERROR) /* adxl_state_name's words, in the front's names */
+            snprintf(text, sizeof text, "%s is not allowed in state error (after an %sError: reset, restore a state or "
+                     "free the instance)", fn, c->api);
+        else
+            snprintf(text, sizeof text, "%s is not allowed in state %s", fn, adxl_state_name(c->core.state));
         c->emit(c, ADXL_ERROR, "logStatusError", text);
     }
     return ADXL_ERROR;
@@ -286,7 +291,7 @@ static void reset_core(Slave *c)
 }
 
 /* A new instance, or NULL (out of memory): the caller sets emit and the host's logger. */
-static Slave *slave_new(const char *name, const char *const *type_names, int logging_on)
+static Slave *slave_new(const char *name, const char *api, const char *const *type_names, int logging_on)
 {
     Slave *c = (Slave *)calloc(1, MODEL_OFFSET(Slave) + model_size());
     if (!c)
@@ -297,6 +302,7 @@ static Slave *slave_new(const char *name, const char *const *type_names, int log
         return NULL;
     }
     strcpy(c->name, name);
+    c->api = api;
     c->type_names = type_names;
     c->logging_on = logging_on;
     c->model = (Model *)((char *)c + MODEL_OFFSET(Slave));
