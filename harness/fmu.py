@@ -4,10 +4,17 @@
 (about twice as fast as `simulate_fmu`, and it lets us change inputs and
 parameters between steps).  Errors come back as `FmuError` carrying what the
 FMU logged, so a refused value reads as the FMU's own sentence.
+
+FMI 2.0 and FMI 3.0 FMUs (build/fmi3/) go through the same class: it reads the
+version from modelDescription.xml, and only instantiation and the names of the
+calls differ (`API`); `raw` answers FMI 2.0's value calls (getReal, setReal,
+getInteger) for an FMI 3.0 FMU too, so the chain and the timing engine step
+either without a second code path.
 """
 from __future__ import annotations
 
 import atexit
+import ctypes
 import shutil
 import tempfile
 from functools import lru_cache
@@ -16,6 +23,7 @@ from typing import Iterable, Optional
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
@@ -23,21 +31,27 @@ BUILD = ROOT / "build"
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
 
-def fmu_path(identifier: str, native: bool = False) -> Path:
-    """Where build.py puts an FMU: build/NAME.fmu, or build/native/NAME.fmu."""
-    path = (BUILD / "native" if native else BUILD) / f"{identifier}.fmu"
+FMI_VERSIONS = (2, 3)
+
+
+def fmu_path(identifier: str, native: bool = False, fmi: int = 2) -> Path:
+    """Where build.py puts an FMU: build/NAME.fmu, build/native/NAME.fmu, or (FMI 3.0, always C) build/fmi3/NAME.fmu."""
+    if fmi not in FMI_VERSIONS:
+        raise ValueError(f"fmi = {fmi!r}: expected one of {FMI_VERSIONS}")
+    path = (BUILD / "fmi3" if fmi == 3 else BUILD / "native" if native else BUILD) / f"{identifier}.fmu"
     if not path.exists():
         raise FileNotFoundError(f"{path} does not exist: run `python3 build.py build` first")
     return path
 
 
 class FmuError(RuntimeError):
-    """An FMI call returned fmi2Error or worse; `messages` holds what the FMU logged."""
+    """An FMI call returned fmi2Error (fmi3Error) or worse; `messages` holds what the FMU logged."""
 
     def __init__(self, call: str, status: str, messages: list[str]):
         self.call, self.status, self.messages = call, status, messages
         detail = "; ".join(messages) if messages else "(the FMU logged nothing)"
-        super().__init__(f"{call} returned fmi2{status.capitalize()}: {detail}")
+        prefix = "fmi3" if call.startswith("fmi3") else "fmi2"
+        super().__init__(f"{call} returned {prefix}{status.capitalize()}: {detail}")
 
 
 @lru_cache(maxsize=None)
@@ -59,6 +73,44 @@ def _unzipped(path: str) -> str:
 def _cleanup() -> None:
     for d in _extracted.values():
         shutil.rmtree(d, ignore_errors=True)
+
+
+# What the Python values of each variable type are (FMI 2.0 and FMI 3.0 type names).
+CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "Float64": float, "Int32": int}
+REAL_TYPES = ("Real", "Float64")
+INTEGER_TYPES = ("Integer", "Int32")
+
+
+class API:
+    """The names of an FMI version's calls the harness makes: C name = prefix + name, fmpy's = name, lower first."""
+
+    def __init__(self, fmi: int, real: str, integer: str, state: dict[str, str]):
+        self.fmi, self.prefix, self.real, self.integer, self.state = fmi, f"fmi{fmi}", real, integer, state
+
+    def c(self, name: str) -> str:
+        return self.prefix + name
+
+    @staticmethod
+    def py(name: str) -> str:
+        return name[0].lower() + name[1:]
+
+
+APIS = {
+    2: API(2, "Real", "Integer", {"get": "GetFMUstate", "set": "SetFMUstate", "free": "FreeFMUstate",
+                                 "serialize": "SerializeFMUstate", "deserialize": "DeSerializeFMUstate"}),
+    3: API(3, "Float64", "Int32", {"get": "GetFMUState", "set": "SetFMUState", "free": "FreeFMUState",
+                                  "serialize": "SerializeFMUState", "deserialize": "DeserializeFMUState"}),
+}
+
+
+class _FMU3Slave(FMU3Slave):
+    """fmpy's FMU3Slave answering FMI 2.0's value calls too (getReal is getFloat64, ...), so that
+    the code that steps an FMU (the chain, the timing engine) serves either version."""
+
+    getReal = FMU3Slave.getFloat64
+    setReal = FMU3Slave.setFloat64
+    getInteger = FMU3Slave.getInt32
+    setInteger = FMU3Slave.setInt32
 
 
 class SavedState:
@@ -88,32 +140,40 @@ class Instance:
         path = str(Path(path).resolve())
         self.path = path
         self.md = _description(path)
-        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.fmi = 3 if self.md.fmiVersion.startswith("3") else 2
+        self.api = APIS[self.fmi]
+        self.variables = {v.name: v for v in self.md.modelVariables if v.causality != "independent"}
         self.messages: list[str] = []
         self.time = start_time
-        self._slave = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=_unzipped(path),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory  # libc calloc/free
-        self._callbacks.freeMemory = defaultCallbacks.freeMemory
         self._open = False
-        self._call("fmi2Instantiate", self._slave.instantiate, callbacks=self._callbacks, loggingOn=logging)
-        self._open = True
-        self._call("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time)
-        self._call("fmi2EnterInitializationMode", self._slave.enterInitializationMode)
+        where = dict(guid=self.md.guid, unzipDirectory=_unzipped(path), modelIdentifier=self.md.coSimulation.modelIdentifier,
+                     instanceName=name)  # fmpy reads FMI 3.0's instantiationToken as guid
+        if self.fmi == 3:
+            self._slave = _FMU3Slave(**where)
+            self._call("fmi3InstantiateCoSimulation", self._slave.instantiate, loggingOn=logging, logMessage=self._log3)
+            self._open = True
+            self._call("fmi3EnterInitializationMode", self._slave.enterInitializationMode, startTime=start_time)
+        else:
+            self._slave = FMU2Slave(**where)
+            self._callbacks = fmi2CallbackFunctions()
+            self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+            self._callbacks.allocateMemory = defaultCallbacks.allocateMemory  # libc calloc/free
+            self._callbacks.freeMemory = defaultCallbacks.freeMemory
+            self._call("fmi2Instantiate", self._slave.instantiate, callbacks=self._callbacks, loggingOn=logging)
+            self._open = True
+            self._call("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time)
+            self._call("fmi2EnterInitializationMode", self._slave.enterInitializationMode)
         if start:
             self.set(**start)
-        self._call("fmi2ExitInitializationMode", self._slave.exitInitializationMode)
+        self._call(self.api.c("ExitInitializationMode"), self._slave.exitInitializationMode)
 
     # -- logging and errors ---------------------------------------------------
     def _log(self, env, instance, status, category, message) -> None:
         text = message.decode("utf-8", "replace") if message else ""
         self.messages.append(text)
+
+    def _log3(self, env, status, category, message) -> None:  # FMI 3.0's logger has no instance name
+        self._log(env, None, status, category, message)
 
     def _call(self, what: str, fn, *args, **kwargs):
         before = len(self.messages)
@@ -140,14 +200,9 @@ class Instance:
             groups[kind][0].append(vr)
             groups[kind][1].append(value)
         for kind, (vrs, vals) in groups.items():
-            if kind == "Real":
-                self._call("fmi2SetReal", self._slave.setReal, vrs, [float(v) for v in vals])
-            elif kind == "Integer":
-                self._call("fmi2SetInteger", self._slave.setInteger, vrs, [int(v) for v in vals])
-            elif kind == "Boolean":
-                self._call("fmi2SetBoolean", self._slave.setBoolean, vrs, [bool(v) for v in vals])
-            else:
+            if kind not in CONVERT:
                 raise TypeError(f"variables of type {kind} are not supported here")
+            self._call(self.api.c(f"Set{kind}"), getattr(self._slave, f"set{kind}"), vrs, [CONVERT[kind](v) for v in vals])
 
     def get(self, *names: str) -> list:
         """Values by name, in the order asked."""
@@ -157,13 +212,12 @@ class Instance:
             groups.setdefault(self.variables[name].type if name in self.variables else "?", []).append((i, self.vr(name)))
         for kind, items in groups.items():
             vrs = [vr for _, vr in items]
-            fn = {"Real": self._slave.getReal, "Integer": self._slave.getInteger, "Boolean": self._slave.getBoolean}[kind]
-            for (i, _), value in zip(items, self._call(f"fmi2Get{kind}", fn, vrs)):
+            for (i, _), value in zip(items, self._call(self.api.c(f"Get{kind}"), getattr(self._slave, f"get{kind}"), vrs)):
                 out[i] = value
         return out
 
     def getter(self, names: Iterable[str]):
-        """A fast reader of Real variables (for loops)."""
+        """A fast reader of Real (Float64) variables (for loops)."""
         vrs = [self.vr(n) for n in names]
         fn = self._slave.getReal
         return lambda: fn(vrs)
@@ -175,29 +229,33 @@ class Instance:
         return lambda values: fn(vrs, values)
 
     def step(self, h: float) -> None:
-        self._call("fmi2DoStep", self._slave.doStep, self.time, h)
+        self._call(self.api.c("DoStep"), self._slave.doStep, self.time, h)
         self.time += h
 
     # -- state ----------------------------------------------------------------
+    def _state_call(self, what: str, *args):
+        name = self.api.state[what]
+        return self._call(self.api.c(name), getattr(self._slave, self.api.py(name)), *args)
+
     def get_state(self) -> "SavedState":
-        """The FMU state (fmi2GetFMUstate) with the communication point it was taken at."""
-        return SavedState(self._call("fmi2GetFMUstate", self._slave.getFMUstate), self.time)
+        """The FMU state (fmi2GetFMUstate, fmi3GetFMUState) with the communication point it was taken at."""
+        return SavedState(self._state_call("get"), self.time)
 
     def set_state(self, state: "SavedState") -> None:
         """Restore a state; the next step starts at the time it was taken (if known)."""
-        self._call("fmi2SetFMUstate", self._slave.setFMUstate, state.handle)
+        self._state_call("set", state.handle)
         if state.time is not None:
             self.time = state.time
 
     def free_state(self, state: "SavedState") -> None:
-        self._call("fmi2FreeFMUstate", self._slave.freeFMUstate, state.handle)
+        self._state_call("free", state.handle)
 
     def serialize(self, state: "SavedState") -> bytes:
-        return bytes(self._call("fmi2SerializeFMUstate", self._slave.serializeFMUstate, state.handle))
+        return bytes(self._state_call("serialize", state.handle))
 
     def deserialize(self, data: bytes) -> "SavedState":
         """A state from bytes; it does not carry a time, so the instance's clock stays."""
-        return SavedState(self._call("fmi2DeSerializeFMUstate", self._slave.deSerializeFMUstate, bytes(data)), None)
+        return SavedState(self._state_call("deserialize", bytes(data)), None)
 
     def c_function(self, name: str):
         """(ctypes function, component) of one FMI call, for a caller that times the FMU's own cost:
@@ -205,9 +263,19 @@ class Instance:
         takes the component first, as in C: `fn(component, ...)`; its status is not checked."""
         return self._slave._functions[name], self._slave.component  # fmpy keeps its ctypes functions here
 
+    def c_do_step(self):
+        """(ctypes doStep, component, the arguments after t and h) of this FMU's version:
+        `fn(component, t, h, *tail)` is one bare communication step (fmi3DoStep's results
+        go to buffers made here once)."""
+        fn, component = self.c_function(self.api.c("DoStep"))
+        if self.fmi == 2:
+            return fn, component, (1,)
+        outs = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
+        return fn, component, (1, *(ctypes.byref(o) for o in outs))
+
     @property
-    def raw(self) -> FMU2Slave:
-        """fmpy's FMU2Slave, for calls this class does not wrap."""
+    def raw(self) -> FMU2Slave | FMU3Slave:
+        """fmpy's FMU2Slave (or FMU3Slave, with FMI 2.0's value calls too), for calls this class does not wrap."""
         return self._slave
 
     def close(self) -> None:

@@ -11,10 +11,10 @@ import ctypes
 import math
 
 import pytest
-from fmi3_helpers import MODELS, Instance3, fmi3, in_fmi3_words
+from fmi3_helpers import MODELS, fmi3, in_fmi3_words
 from native_helpers import all_vector_ids, native, vectors
 
-from accel_helpers import G_N
+from fmu_src.common.variables import G_N
 from harness.fmu import FmuError, Instance
 
 OUT = ["ax_out", "ay_out", "az_out", "vx_out", "vy_out", "vz_out"]
@@ -25,26 +25,11 @@ def _bits(values) -> list[str]:
     return [repr(v) for v in values]
 
 
-def run_vector(fmu, vec, cls=Instance3) -> list[list[str]]:
-    """tools/make_vectors.run through an FMI 3.0 instance."""
-    mv = vectors()
-    first = dict(zip(vec.columns, vec.rows[0][2:]))
-    out = []
-    with cls(fmu, name="vector", start={**vec.start, **first}, start_time=vec.rows[0][0]) as inst:
-        out.append([mv.fmt(vec.rows[0][0]), *(mv.fmt(x) for x in inst.get(*vec.outputs))])
-        for k, row in enumerate(vec.rows):
-            if k and vec.columns:
-                inst.set(**dict(zip(vec.columns, row[2:])))
-            inst.time = row[0]
-            inst.step(row[1])
-            out.append([mv.fmt(inst.time), *(mv.fmt(x) for x in inst.get(*vec.outputs))])
-    return out
-
-
 @pytest.mark.parametrize("model,scenario", IDS, ids=[f"{m}-{s}" for m, s in IDS])
 def test_fmi3_reproduces_vector(model, scenario):
-    vec = vectors().read(model, scenario)
-    assert run_vector(fmi3(model), vec) == vec.expected
+    mv = vectors()
+    vec = mv.read(model, scenario)
+    assert mv.run(fmi3(model), vec) == vec.expected  # harness.fmu.Instance: FMI 3.0 through the FMI 2.0 code path
 
 
 # -- the same errors, the same words -------------------------------------------------------
@@ -63,7 +48,7 @@ def _both(model, start, action2, action3=None, name="dev"):
     call, got = _outcome(Instance, native(model), start, action2, name)
     if call != "ok":
         call, got = in_fmi3_words(call), [in_fmi3_words(m) for m in got]
-    return (call, got), _outcome(Instance3, fmi3(model), start, action3 or action2, name)
+    return (call, got), _outcome(Instance, fmi3(model), start, action3 or action2, name)
 
 
 def _step(inst, n=1):
@@ -81,8 +66,9 @@ def _after_error(inst):
 def _raw(name2, name3, *args):
     """A raw call of the instance's fmpy object, by its FMI 2.0 or FMI 3.0 name."""
     def act(inst):
-        fmi, name = ("fmi3", name3) if isinstance(inst, Instance3) else ("fmi2", name2)
-        return inst._call(fmi + name[0].upper() + name[1:], getattr(inst.raw, name), *[a(inst) if callable(a) else a for a in args])
+        fmi, name = ("fmi3", name3) if inst.fmi == 3 else ("fmi2", name2)
+        values = [a(inst) if callable(a) else a for a in args]
+        return inst._call(fmi + name[0].upper() + name[1:], getattr(inst.raw, name), *values)
     return act
 
 
@@ -111,7 +97,7 @@ ACCEL_CASES = {
     "get: wrong type": ({}, _raw("getReal", "getFloat64", lambda i: [i.vr("self_test")])),
     "get: unknown value reference": ({}, _raw("getReal", "getFloat64", [0, 999, 7])),
     "set: wrong type": ({}, _raw("setBoolean", "setBoolean", lambda i: [i.vr("ax_in"), 0], [True, False])),
-    "set: wrong type, unknown reference": ({}, _raw("setInteger", "setInt32", lambda i: [i.vr("bandwidth_x"), 4294967295], [1, 2])),
+    "set: wrong type, unknown reference": ({}, _raw("setInteger", "setInt32", lambda i: [i.vr("bandwidth_x"), 2**32 - 1], [1, 2])),
     "string: none here": ({}, _raw("getString", "getString", [0])),
     "call after an error": ({}, _after_error),
     "terminated: set refused": ({}, lambda i: (i.raw.terminate(), i.set(ax_in=1.0))),
@@ -161,7 +147,7 @@ def test_percent_in_an_instance_name_is_not_escaped():
 
 
 # -- test_fmi_behaviour.py's cases on FMI 3.0 ----------------------------------------------
-class InInit3(Instance3):
+class InInit3(Instance):
     """An instance left in initialization mode."""
 
     def _call(self, what, fn, *args, **kwargs):
@@ -217,14 +203,14 @@ def _damaged(cls, path):
 
 
 def test_a_damaged_serialized_state_is_refused_and_the_instance_recovers():
-    two, three = _damaged(Instance, native("Accelerometer")), _damaged(Instance3, fmi3("Accelerometer"))
+    two, three = _damaged(Instance, native("Accelerometer")), _damaged(Instance, fmi3("Accelerometer"))
     assert three[:3] == [(s, [in_fmi3_words(m) for m in ms]) for s, ms in two[:3]]
     assert all(s == "error" and ms for s, ms in three[:3])
     assert three[3] == two[3]
 
 
 def test_a_state_with_an_invalid_parameter_is_refused():
-    with Instance3(fmi3("Accelerometer"), name="tampered", start={"noise_enabled": False}) as inst:
+    with Instance(fmi3("Accelerometer"), name="tampered", start={"noise_enabled": False}) as inst:
         blob = bytearray(inst.serialize(inst.get_state()))
         blob[-8] ^= 0xFF  # the checksum catches any changed byte
         with pytest.raises(FmuError) as e:
@@ -234,7 +220,7 @@ def test_a_state_with_an_invalid_parameter_is_refused():
 
 def test_last_successful_time():
     """fmi3DoStep's lastSuccessfulTime (FMI 2.0: fmi2GetRealStatus(fmi2LastSuccessfulTime))."""
-    with Instance3(fmi3("Accelerometer"), name="time", start_time=5.0) as inst:
+    with Instance(fmi3("Accelerometer"), name="time", start_time=5.0) as inst:
         assert inst.raw.doStep(5.0, 0.25) == (False, False, False, 5.25)
         inst.set(ax_in=math.nan)
         flags, last = [ctypes.c_bool(True) for _ in range(3)], ctypes.c_double(-1.0)
@@ -274,7 +260,8 @@ def _trace(inst, n):
 
 def test_state_get_set_serialize_replays_exactly():
     start = {"az_in": G_N, "seed": 5, "noise_density_x": 1e-3}
-    with Instance3(fmi3("Accelerometer"), name="a", start=start) as a, Instance(native("Accelerometer"), name="n", start=start) as n:
+    with Instance(fmi3("Accelerometer"), name="a", start=start) as a, \
+            Instance(native("Accelerometer"), name="n", start=start) as n:
         assert _trace(a, 30) == _trace(n, 30)
         state = a.get_state()
         blob = a.serialize(state)
@@ -284,7 +271,7 @@ def test_state_get_set_serialize_replays_exactly():
         assert _trace(a, 50) == first
         a.free_state(state)
         t = a.time - 0.05
-    with Instance3(fmi3("Accelerometer"), name="b", start={"seed": 99}) as b:  # another seed: all replaced
+    with Instance(fmi3("Accelerometer"), name="b", start={"seed": 99}) as b:  # another seed: all replaced
         restored = b.deserialize(blob)
         b.set_state(restored)
         b.time = t
@@ -293,11 +280,11 @@ def test_state_get_set_serialize_replays_exactly():
 
 
 def test_a_state_of_another_model_is_refused():
-    with Instance3(fmi3("GravitySource"), name="g") as g:
+    with Instance(fmi3("GravitySource"), name="g") as g:
         s = g.get_state()
         blob = g.serialize(s)
         g.free_state(s)
-    with Instance3(fmi3("Accelerometer"), name="a") as a:
+    with Instance(fmi3("Accelerometer"), name="a") as a:
         with pytest.raises(FmuError, match="fmi3DeserializeFMUState: the state is of another FMU"):
             a.deserialize(blob)
 
@@ -307,13 +294,13 @@ def test_many_instances_in_one_process_are_independent():
     path = fmi3("Accelerometer")
     alone = {}
     for s in seeds:
-        with Instance3(path, name=f"alone{s}", start={"seed": s, "az_in": 9.8}) as inst:
+        with Instance(path, name=f"alone{s}", start={"seed": s, "az_in": 9.8}) as inst:
             alone[s] = [_bits(inst.get(*OUT))]
             for k in range(100):
                 inst.set(ax_in=0.01 * k * s)
                 inst.step(0.001)
                 alone[s].append(_bits(inst.get(*OUT)))
-    insts = {s: Instance3(path, name=f"together{s}", start={"seed": s, "az_in": 9.8}) for s in seeds}
+    insts = {s: Instance(path, name=f"together{s}", start={"seed": s, "az_in": 9.8}) for s in seeds}
     try:
         together = {s: [_bits(i.get(*OUT))] for s, i in insts.items()}
         for k in range(100):
@@ -329,7 +316,7 @@ def test_many_instances_in_one_process_are_independent():
 
 
 def test_time_is_readable_and_not_settable():
-    with Instance3(fmi3("ArduinoADC"), name="t", start_time=2.0) as inst:
+    with Instance(fmi3("ArduinoADC"), name="t", start_time=2.0) as inst:
         vr_time = next(v.valueReference for v in inst.md.modelVariables if v.causality == "independent")
         inst.step(0.5)
         assert inst.raw.getFloat64([vr_time, inst.vr("vref")]) == [2.5, 5.0]
@@ -343,7 +330,7 @@ def test_wrong_token_and_event_mode_are_refused(model):
 
     from harness.fmu import _unzipped
 
-    md = Instance3(fmi3(model), name="md").md
+    md = Instance(fmi3(model), name="md").md
     for guid, event_mode, why in ((md.guid.replace("-", "0", 1), False, "instantiationToken given is not this FMU's"),
                                   (md.guid, True, "has no event mode")):
         logged = []

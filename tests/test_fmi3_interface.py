@@ -108,8 +108,6 @@ def test_fmusim_runs_each(model, tmp_path):
 @pytest.mark.skipif(not (have("gcc") and have("cmake")), reason="fmpy compile needs cmake and a C compiler")
 @pytest.mark.parametrize("model,scenario", [("Accelerometer", "step_noisy"), ("ArduinoADC", "noisy")])
 def test_fmpy_compile_rebuilds_an_identical_fmu(tmp_path, model, scenario):
-    from test_fmi3 import run_vector
-
     fmu = tmp_path / f"{model}.fmu"
     with zipfile.ZipFile(fmi3(model)) as zin, zipfile.ZipFile(fmu, "w") as zout:
         for item in zin.infolist():
@@ -120,6 +118,7 @@ def test_fmpy_compile_rebuilds_an_identical_fmu(tmp_path, model, scenario):
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     with zipfile.ZipFile(fmu) as z:
         assert f"binaries/x86_64-linux/{model}.so" in z.namelist()
-    vec = vectors().read(model, scenario)
-    assert run_vector(fmu, vec) == vec.expected
+    mv = vectors()
+    vec = mv.read(model, scenario)
+    assert mv.run(fmu, vec) == vec.expected
     shutil.rmtree(tmp_path, ignore_errors=True)
