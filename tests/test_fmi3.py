@@ -97,7 +97,7 @@ ACCEL_CASES = {
     "get: wrong type": ({}, _raw("getReal", "getFloat64", lambda i: [i.vr("self_test")])),
     "get: unknown value reference": ({}, _raw("getReal", "getFloat64", [0, 999, 7])),
     "set: wrong type": ({}, _raw("setBoolean", "setBoolean", lambda i: [i.vr("ax_in"), 0], [True, False])),
-    "set: wrong type, unknown reference": ({}, _raw("setInteger", "setInt32", lambda i: [i.vr("bandwidth_x"), 2**32 - 1], [1, 2])),
+    "set: wrong type, unknown vr": ({}, _raw("setInteger", "setInt32", lambda i: [i.vr("bandwidth_x"), 2**32 - 1], [1, 2])),
     "string: none here": ({}, _raw("getString", "getString", [0])),
     "call after an error": ({}, _after_error),
     "terminated: set refused": ({}, lambda i: (i.raw.terminate(), i.set(ax_in=1.0))),
