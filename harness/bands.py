@@ -233,7 +233,7 @@ class MonteCarloBand:
         args = s.arguments()
         setup = montecarlo.Setup(s.accelerometer, args["accelerometer"], args["gravity"], args["adc"], s.duration, s.rate,
                                  s.native, {"gravity": s.gravity, "orientation": s.orientation,
-                                            "adc": s.adc or scenario.default_adc()})
+                                            "adc": s.adc or scenario.default_adc()}, s.fmi)
         seed = int(self.settings.seed if self.settings.seed is not None else s.seed)
         cam = montecarlo.campaign(setup, int(self.settings.n), seed, progress=sys.stderr.isatty(), c=self._shared_client())
         i_lo, i_hi = cam.levels.index(BAND_PERCENTILES[0]), cam.levels.index(BAND_PERCENTILES[1])

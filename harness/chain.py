@@ -48,7 +48,7 @@ from tqdm import tqdm
 
 from . import presets, ssp_pack
 from .errors import UserError
-from .fmu import FmuError, Instance, fmu_path
+from .fmu import INTEGER_TYPES, REAL_TYPES, FmuError, Instance, fmu_path
 
 Values = Union[None, str, Mapping[str, object], presets.Preset]
 
@@ -127,6 +127,7 @@ class Chain:
         rate: float,
         native: bool = False,
         accelerometer_fmu: Optional[Union[str, Path]] = None,
+        fmi: int = 2,
     ) -> None:
         if not (math.isfinite(rate) and rate > 0):
             raise UserError(f"rate {rate} Hz: expected a positive number")
@@ -145,7 +146,8 @@ class Chain:
         try:
             for name in _chain_order():
                 ident = COMPONENTS[name]
-                path = Path(accelerometer_fmu) if (name == "accelerometer" and accelerometer_fmu) else fmu_path(ident, native)
+                own = name == "accelerometer" and accelerometer_fmu
+                path = Path(accelerometer_fmu) if own else fmu_path(ident, native, fmi)
                 start = dict(starts[name])
                 feeds = [(s, sc, ec) for s, sc, e, ec in conns if e == name]
                 for s, sc, ec in feeds:  # initialised on the upstream outputs: the chain starts settled
@@ -157,7 +159,8 @@ class Chain:
                 except FmuError as e:
                     raise UserError(f"{name} ({path.name}): {e}") from None
                 outs = [v for v in inst.md.modelVariables if v.causality == "output"]
-                node = _Node(name, inst, [v.name for v in outs if v.type == "Real"], [v.name for v in outs if v.type == "Integer"])
+                node = _Node(name, inst, [v.name for v in outs if v.type in REAL_TYPES],
+                             [v.name for v in outs if v.type in INTEGER_TYPES])
                 for s, sc, ec in feeds:
                     node.in_vrs.append(inst.vr(ec))
                     node.in_src.append((s, self.nodes[s].real_out.index(sc)))
@@ -249,14 +252,15 @@ def simulate(
     native: bool = False,
     progress: bool = False,
     accelerometer_fmu: Optional[Union[str, Path]] = None,
+    fmi: int = 2,
 ) -> dict[str, np.ndarray]:
     """Run the bench for `duration` s sampled at `rate` Hz (step 1/rate): every output by name, and "time".
 
-    `native` takes the FMUs from build/native/; `accelerometer_fmu` replaces
-    the accelerometer's FMU by another file.
+    `native` takes the FMUs from build/native/, `fmi` = 3 the FMI 3.0 ones from build/fmi3/;
+    `accelerometer_fmu` replaces the accelerometer's FMU by another file.
     """
     n = _steps(duration, rate)
-    with Chain(accelerometer, gravity, adc, rate, native, accelerometer_fmu) as chain:
+    with Chain(accelerometer, gravity, adc, rate, native, accelerometer_fmu, fmi=fmi) as chain:
         return chain.as_series(chain.samples(n, progress))
 
 

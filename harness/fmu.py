@@ -34,6 +34,18 @@ STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pendi
 FMI_VERSIONS = (2, 3)
 
 
+def add_fmi_option(p) -> None:
+    """The verbs' --fmi option (simulate, paper, compare, montecarlo): which FMI version's FMUs run the bench."""
+    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=2,
+                   help="FMI version of the FMUs: 2 (default; pythonfmu, or --native) or 3 (the C FMUs in build/fmi3/)")
+
+
+def fmus_label(native: bool, fmi: int) -> str:
+    """Which FMUs a run used, in words (reports, JSON)."""
+    return "the FMI 3.0 C FMUs in build/fmi3/" if fmi == 3 else "the native C FMUs in build/native/" if native \
+        else "the pythonfmu FMUs in build/"
+
+
 def fmu_path(identifier: str, native: bool = False, fmi: int = 2) -> Path:
     """Where build.py puts an FMU: build/NAME.fmu, build/native/NAME.fmu, or (FMI 3.0, always C) build/fmi3/NAME.fmu."""
     if fmi not in FMI_VERSIONS:

@@ -85,6 +85,7 @@ class Scenario:
     rate: float = 100.0
     seed: int = 1
     native: bool = False
+    fmi: int = 2  # FMI version of the FMUs (3: build/fmi3/)
     accelerometer_overrides: dict = field(default_factory=dict)
     adc_overrides: dict = field(default_factory=dict)  # e.g. bits, vref from a log
 
@@ -122,7 +123,7 @@ class Scenario:
         # the ADC's generator is seeded apart from the accelerometer's (the defaults 1 and 2)
         adc = {**load(self.adc or default_adc(), "ArduinoADC").values, **self.adc_overrides, "seed": int(self.seed) + 1}
         return {"accelerometer": acc, "gravity": grav, "adc": adc, "duration": float(self.duration),
-                "rate": float(self.rate), "native": self.native}
+                "rate": float(self.rate), "native": self.native, "fmi": int(self.fmi)}
 
 
 def run(s: Scenario, progress: Optional[bool] = False) -> dict[str, np.ndarray]:

@@ -4,7 +4,8 @@ Every FMU is instantiated once and all are measured in the same process, interle
 rounds (the order rotates each round), so that a noisy, shared machine slows them alike;
 each figure is the median over the rounds of the mean per-call time in a round.  The
 FMI calls themselves (fmpy's FMU2Slave and the bare ctypes functions) come from
-`harness.fmu`, the one place that talks to FMI.
+`harness.fmu`, the one place that talks to FMI; the FMI 3.0 FMUs (build/fmi3/) go
+through the same code as the FMI 2.0 ones.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from pathlib import Path
 from fmu_src.models import PRODUCT_FIRST
 
 from .errors import UserError
-from .fmu import BUILD, Instance
+from .fmu import BUILD, INTEGER_TYPES, REAL_TYPES, Instance
 
 STEP = 0.01  # s, the bench's communication step (100 Hz)
 ACCEL_VS_EMPTY_MAX = 2.0  # target: Accelerometer set+step+get within 2x the Empty FMU's
@@ -29,7 +30,7 @@ EMPTY = "Empty"
 @dataclass
 class Subject:
     name: str
-    kind: str  # pythonfmu, native, reference
+    kind: str  # pythonfmu, native, fmi3, reference
     path: Path
     inst: Instance = None
     real_in: list = field(default_factory=list)
@@ -54,6 +55,8 @@ def subjects(only=None) -> list[Subject]:
         found.append(Subject(EMPTY, "reference", p))
     for p in sorted((BUILD / "native").glob("*.fmu")):
         found.append(Subject(f"native/{p.stem}", "native", p))
+    for p in sorted((BUILD / "fmi3").glob("*.fmu")):
+        found.append(Subject(f"fmi3/{p.stem}", "fmi3", p))
     if not any(s.name == EMPTY for s in found):
         raise UserError(f"{BUILD / 'bench' / 'Empty.fmu'} does not exist: run `python3 build.py build` first")
     if only:
@@ -68,9 +71,9 @@ def subjects(only=None) -> list[Subject]:
 def _open(s: Subject) -> None:
     s.inst = Instance(s.path, name=s.name.replace("/", "_"))
     vars_ = s.inst.md.modelVariables
-    s.real_in = [s.inst.vr(v.name) for v in vars_ if v.causality == "input" and v.type == "Real"]
-    s.real_out = [s.inst.vr(v.name) for v in vars_ if v.causality == "output" and v.type == "Real"]
-    s.int_out = [s.inst.vr(v.name) for v in vars_ if v.causality == "output" and v.type == "Integer"]
+    s.real_in = [s.inst.vr(v.name) for v in vars_ if v.causality == "input" and v.type in REAL_TYPES]
+    s.real_out = [s.inst.vr(v.name) for v in vars_ if v.causality == "output" and v.type in REAL_TYPES]
+    s.int_out = [s.inst.vr(v.name) for v in vars_ if v.causality == "output" and v.type in INTEGER_TYPES]
     s.in_values = list(s.inst.raw.getReal(s.real_in)) if s.real_in else []
 
 
@@ -87,21 +90,22 @@ def _time_do_step(s: Subject, n: int) -> float:
 
 
 def _time_bare_step(s: Subject, n: int) -> float:
-    """fmi2DoStep through ctypes alone: fmpy's wrapper (status check, call logging)
+    """fmi2DoStep (fmi3DoStep) through ctypes alone: fmpy's wrapper (status check, call logging)
     costs about a microsecond a call, which hides a native FMU's own cost."""
-    fn, c = s.inst.c_function("fmi2DoStep")
+    fn, c, tail = s.inst.c_do_step()
     t = s.inst.time
     worst = 0
     t0 = time.perf_counter()
     for _ in range(n):
-        status = fn(c, t, STEP, 1)
+        status = fn(c, t, STEP, *tail)
         if status > worst:
             worst = status
         t += STEP
     dt = time.perf_counter() - t0
     s.inst.time = t
     if worst > 1:  # worse than fmi2Warning
-        raise UserError(f"{s.name}: fmi2DoStep returned status {worst} during the benchmark: {s.inst.messages[-3:]}")
+        raise UserError(f"{s.name}: {s.inst.api.c('DoStep')} returned status {worst} during the benchmark: "
+                        f"{s.inst.messages[-3:]}")
     return dt / n * 1e6
 
 
@@ -174,16 +178,19 @@ def report(subs: list[Subject], rounds: int, steps: int, floor: list[float]) -> 
             "do_step_vs_empty": d / empty[0], "set_step_get_vs_empty": g / empty[1], "do_step_bare_vs_empty": b / empty[2],
             "do_step_us_rounds": s.do_step, "set_step_get_us_rounds": s.set_step_get, "do_step_bare_us_rounds": s.bare_step,
         })
-    native = {}
-    for s in subs:
-        if s.kind == "native":
-            ident = s.name.split("/", 1)[1]
-            if ident in med:
-                native[ident] = {
-                    "do_step": med[s.name][0] / med[ident][0],
-                    "set_step_get": med[s.name][1] / med[ident][1],
-                    "do_step_bare": med[s.name][2] / med[ident][2],
-                }
+    def ratios(kind: str, base: str) -> dict:
+        """identifier -> this kind's medians over the base's (base "": the pythonfmu FMU)."""
+        out = {}
+        for s in subs:
+            if s.kind == kind:
+                ident = s.name.split("/", 1)[1]
+                ref = f"{base}/{ident}" if base else ident
+                if ref in med:
+                    out[ident] = {"do_step": med[s.name][0] / med[ref][0], "set_step_get": med[s.name][1] / med[ref][1],
+                                  "do_step_bare": med[s.name][2] / med[ref][2]}
+        return out
+
+    native = ratios("native", "")
     acc = med.get("Accelerometer")
     acc_vs_empty = acc[1] / empty[1] if acc else None
     native_fmpy = {k: v["do_step"] for k, v in native.items()}
@@ -202,6 +209,7 @@ def report(subs: list[Subject], rounds: int, steps: int, floor: list[float]) -> 
             "accelerometer_vs_empty_set_step_get": acc_vs_empty,
             "accelerometer_vs_empty_do_step": acc[0] / empty[0] if acc else None,
             "native_vs_pythonfmu": native,
+            "fmi3_vs_native": ratios("fmi3", "native"),  # the FMI 3.0 front against the FMI 2.0 one, same C model
         },
         "targets": {
             "accelerometer_vs_empty_set_step_get_max": ACCEL_VS_EMPTY_MAX,

@@ -19,7 +19,10 @@ def test_bench_json_has_every_built_fmu_and_the_ratios():
     names = [f["name"] for f in r["fmus"]]
     expected = ["Accelerometer", "GravitySource", "ArduinoADC", "Empty"]
     expected += [f"native/{x.stem}" for x in sorted((BUILD / "native").glob("*.fmu"))]
+    expected += [f"fmi3/{x.stem}" for x in sorted((BUILD / "fmi3").glob("*.fmu"))]
     assert names == expected
+    fmi3 = r["ratios"]["fmi3_vs_native"]
+    assert sorted(fmi3) == sorted(n.split("/")[1] for n in names if n.startswith("fmi3/"))
     for f in r["fmus"]:
         for k in FIELDS:
             assert k in f, k

@@ -100,9 +100,10 @@ def eq3_static(values: dict, u: dict) -> dict:
     return out
 
 
-def run_variant(v: Variant, duration: float, rate: float, seed: int, native: bool, progress: bool) -> VariantResult:
+def run_variant(v: Variant, duration: float, rate: float, seed: int, native: bool, progress: bool,
+                fmi: int = 2) -> VariantResult:
     s = Scenario(accelerometer=v.accelerometer, gravity=v.gravity, orientation="z-up", supply=v.supply,
-                 duration=duration, rate=rate, seed=seed, native=native)
+                 duration=duration, rate=rate, seed=seed, native=native, fmi=fmi)
     t0 = time.perf_counter()
     series = scenario.run(s, progress=None if progress else False)
     seconds = time.perf_counter() - t0
@@ -136,6 +137,7 @@ class Study:
     rate: float = 100.0
     seed: int = 1
     native: bool = False
+    fmi: int = 2
 
 
 def read_paper_log() -> tuple[dict, dict]:
@@ -251,22 +253,22 @@ def z_only_supply(study: Study) -> Optional[float]:
 
 
 def run_study(out: Path, duration: float = 300.0, rate: float = 100.0, seed: int = 1, native: bool = False,
-              progress: bool = True, log: Callable[[str], None] = lambda s: None) -> Study:
+              progress: bool = True, log: Callable[[str], None] = lambda s: None, fmi: int = 2) -> Study:
     """The whole study's numbers; writes its CSV tables into `out` (the verb adds the figures and the report)."""
     t_start = time.perf_counter()
     Scenario(accelerometer="ADXL335_paper", gravity="Kyiv_paper", duration=duration, rate=rate, seed=seed,
-             native=native).check()  # the user's numbers, before anything runs or is written
+             native=native, fmi=fmi).check()  # the user's numbers, before anything runs or is written
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     counts, adc = read_paper_log()
-    study = Study(out, counts, adc, duration=duration, rate=rate, seed=seed, native=native)
+    study = Study(out, counts, adc, duration=duration, rate=rate, seed=seed, native=native, fmi=fmi)
 
     log("Tables 1 and 2 from the raw counts (eq. 4)")
     study.table_rows = tables_section(counts, adc)
     study.error_rows, study.error_verdict = error_section()
 
     log("the paper's reading against the datasheet band; the supply estimate")
-    study.comparison = cmp.compare(PAPER_LOG, gravity="Kyiv", seed=seed, native=native)
+    study.comparison = cmp.compare(PAPER_LOG, gravity="Kyiv", seed=seed, native=native, fmi=fmi)
     study.z_only_supply = z_only_supply(study)
 
     variants = [
@@ -280,7 +282,7 @@ def run_study(out: Path, duration: float = 300.0, rate: float = 100.0, seed: int
     ]
     for v in variants:
         log(f"simulating {duration:g} s at {rate:g} Hz: {v.label} ({v.accelerometer}, {v.gravity}, {v.supply:g} V)")
-        study.variants.append(run_variant(v, duration, rate, seed, native, progress))
+        study.variants.append(run_variant(v, duration, rate, seed, native, progress, fmi))
 
     fmu_g = {}
     for vr in study.variants:

@@ -13,7 +13,7 @@ HELP = "step cost of each FMU (doStep alone; setReal + doStep + getReal) beside 
 EPILOG = """\
 examples:
   python -m harness bench
-      every FMU in build/ (and build/native/ when built), 7 rounds of 2000 steps
+      every FMU in build/ (and build/native/, build/fmi3/ when built), 7 rounds of 2000 steps
   python -m harness bench --rounds 15 --steps 5000 --json
       longer, one JSON object on stdout
   python -m harness bench --check
@@ -71,6 +71,9 @@ def render(r: dict) -> str:
                    f"set+step+get {v['set_step_get']:.3f}")
     if not ra["native_vs_pythonfmu"]:
         out.append("no native FMUs in build/native/: no native ratio")
+    for ident, v in ra.get("fmi3_vs_native", {}).items():
+        out.append(f"FMI 3.0 / FMI 2.0 native {ident} (the same C model): bare doStep {v['do_step_bare']:.2f}, "
+                   f"through fmpy {v['do_step']:.2f}, set+step+get {v['set_step_get']:.2f}")
     return "\n".join(out)
 
 

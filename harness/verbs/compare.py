@@ -9,6 +9,7 @@ from fmu_src.common.variables import G_N
 from .. import compare as cmp
 from ..bands import BAND_QUANTISATION, BAND_SEMS, band_names
 from ..errors import FAILED, OK
+from ..fmu import add_fmi_option
 from ..montecarlo import MonteCarloSettings
 from ..summary import format_table, no_negative_zero
 from ..supply import DITHER_STD_LSB, QUANTISATION_LSB
@@ -60,6 +61,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    add_fmi_option(p)
     p.add_argument("--check", action="store_true", help="exit 1 when a measured mean lies outside the band")
     p.add_argument("--mc-n", type=int, help="--band montecarlo: device instances (default 200)")
     p.add_argument("--mc-workers", type=int, help="--band montecarlo: LocalCluster worker processes (default 2)")
@@ -150,7 +152,7 @@ def run(args) -> int:
     c = cmp.compare(
         args.log, preset=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
         adc_bits=args.adc_bits, vref=args.vref, band=args.band, duration=args.duration, rate=args.rate,
-        seed=args.seed, native=args.native, mc=mc,
+        seed=args.seed, native=args.native, mc=mc, fmi=args.fmi,
     )
     for w in c.warnings:  # on stderr whatever the output format; also in --json's "warnings"
         print(f"warning: {w}", file=sys.stderr)

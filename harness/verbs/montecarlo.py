@@ -7,6 +7,7 @@ from pathlib import Path
 from .. import montecarlo as mc
 from .. import tolerances
 from ..errors import OK
+from ..fmu import add_fmi_option
 from ..scenario import Scenario, default_adc, load
 from ..summary import format_table
 
@@ -48,6 +49,7 @@ def add_arguments(p) -> None:
     p.add_argument("--duration", type=float, default=1.0, help="simulated seconds per instance (default 1)")
     p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/): much faster")
+    add_fmi_option(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
@@ -58,18 +60,20 @@ def setup_from_args(args) -> mc.Setup:
     if supply is None:  # the preset's own supply (ADXL100x: 5 V), else the ADXL335's 3 V
         supply = float(load(args.preset, "Accelerometer").values.get("supply_voltage", 3.0))
     s = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=args.orientation, supply=supply,
-                 adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native)
+                 adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native,
+                 fmi=args.fmi)
     s.check()
     a = s.arguments()
     labels = {"gravity": s.gravity, "orientation": s.orientation, "adc": s.adc or default_adc()}
-    return mc.Setup(args.preset, a["accelerometer"], a["gravity"], a["adc"], s.duration, s.rate, s.native, labels)
+    return mc.Setup(args.preset, a["accelerometer"], a["gravity"], a["adc"], s.duration, s.rate, s.native, labels, s.fmi)
 
 
 def render(cam: mc.Campaign) -> str:
     st = cam.setup
     where = f"scheduler {cam.scheduler}" if cam.scheduler else f"LocalCluster, {cam.workers} worker process(es)"
+    fmus = " (FMI 3.0 FMUs)" if st.get("fmi") == 3 else " (native FMUs)" if st["native"] else ""
     lines = [f"{cam.n} instances of {st['preset']} (seed {cam.seed}) on {where}: {cam.elapsed_s:.1f} s",
-             f"each: {st['duration']:g} s at {st['rate']:g} Hz{' (native FMUs)' if st['native'] else ''}, "
+             f"each: {st['duration']:g} s at {st['rate']:g} Hz{fmus}, "
              f"orientation {st.get('orientation')}, supply {st['supply']:g} V, gravity {st.get('gravity')}, "
              f"ADC {st.get('adc')} {st['adc_settings']}", ""]
     head = ["axis"] + [f"p{v:g}" for v in cam.levels] + [st["preset"], "inside"]

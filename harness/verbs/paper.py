@@ -7,6 +7,7 @@ import time
 
 from .. import eq4
 from ..errors import OK
+from ..fmu import add_fmi_option
 from ..outputs import prepare_dir
 from ..paper import report as paper_report
 from ..paper.study import run_study
@@ -39,6 +40,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rate", type=float, default=100.0, help="communication rate in Hz (default 100: 2 samples per filter bandwidth)")
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    add_fmi_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -46,7 +48,7 @@ def run(args) -> int:
     out = prepare_dir(args.out, "--out")
     say = (lambda s: None) if args.quiet else (lambda s: print(f"[paper] {s}", file=sys.stderr, flush=True))
     study = run_study(out, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native,
-                      progress=not args.quiet, log=say)
+                      progress=not args.quiet, log=say, fmi=args.fmi)
     say("figures and the report")
     # matplotlib (0.6 s to import) only when there is something to draw, not for every CLI start
     from ..paper import figures

@@ -7,6 +7,7 @@ from fmu_src.common.variables import AXES
 
 from .. import scenario
 from ..errors import OK
+from ..fmu import add_fmi_option
 from ..outputs import prepare_dir, write_series
 from ..scenario import Scenario
 from ..summary import axis_stats, format_table
@@ -40,6 +41,7 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=1, help="noise seed of the accelerometer; the ADC takes seed + 1 (default 1)")
     p.add_argument("--adc", help="ArduinoADC preset (default: the ArduinoUNO preset)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    add_fmi_option(p)
     p.add_argument("--out", default="out/simulate", help="output directory (default out/simulate)")
 
 
@@ -53,7 +55,8 @@ def summary(series: dict, axes=AXES) -> dict:
 
 def run(args) -> int:
     s = Scenario(accelerometer=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
-                 adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native)
+                 adc=args.adc, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native,
+                 fmi=args.fmi)
     s.check()  # every name and value before anything is written
     out = prepare_dir(args.out, "--out")
     series = scenario.run(s, progress=None)
@@ -75,7 +78,7 @@ def run(args) -> int:
         "ok": True,
         "scenario": {"preset": s.accelerometer, "gravity": s.gravity, "orientation": s.orientation, "supply_V": s.supply,
                      "adc": s.adc or scenario.default_adc(), "adc_bits": bits, "vref_V": vref, "duration_s": s.duration,
-                     "rate_hz": s.rate, "seed": s.seed, "native": s.native},
+                     "rate_hz": s.rate, "seed": s.seed, "native": s.native, "fmi": s.fmi},
         "samples": int(len(series["time"])),
         "axes": list(scenario.channels(s.accelerometer)),
         "g_local": float(series["g_local"][0]),
