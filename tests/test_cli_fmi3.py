@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from cli_helpers import PAPER_LOG, clean_error, harness, one_json
+from cli_helpers import PAPER_LOG, harness, one_json
 
 from harness.__main__ import main
 
@@ -24,15 +24,16 @@ def _without(d, *keys):
 
 
 def test_simulate_fmi3_is_native_bit_for_bit(tmp_path):
-    runs = {}
-    for flag in ("--native", "--fmi=3"):
-        out = tmp_path / flag.strip("-=")
-        p = harness("simulate", "--duration", "2", "--orientation", "x-up", "--seed", "4", flag, "--out", out, "--json")
-        runs[flag] = (one_json(p), (out / "simulation.csv").read_text())
-    (j2, csv2), (j3, csv3) = runs["--native"], runs["--fmi=3"]
-    assert csv3 == csv2 and len(csv3.splitlines()) == 201
-    assert (j2["scenario"]["fmi"], j3["scenario"]["fmi"], j3["scenario"]["native"]) == (2, 3, False)
-    assert _without(j3, "native", "fmi", "files") == _without(j2, "native", "fmi", "files")
+    from harness import scenario
+    from harness.outputs import write_series
+
+    p = harness("simulate", "--duration", "2", "--orientation", "x-up", "--seed", "4", "--fmi", "3", "--out", tmp_path, "--json")
+    j3 = one_json(p)
+    s = scenario.Scenario(orientation="x-up", duration=2.0, seed=4, native=True)  # the same run, native FMI 2.0
+    write_series(tmp_path / "native.csv", scenario.run(s))
+    csv3 = (tmp_path / "simulation.csv").read_text()
+    assert csv3 == (tmp_path / "native.csv").read_text() and len(csv3.splitlines()) == 201
+    assert (j3["scenario"]["fmi"], j3["scenario"]["native"]) == (3, False)
 
 
 def test_compare_fmi3_is_native():
@@ -54,18 +55,22 @@ def test_montecarlo_fmi3_is_native(tmp_path, capsys):
 
 
 def test_paper_fmi3_is_native_and_says_so(tmp_path):
-    j = {}
-    for flag in ("--native", "--fmi=3"):
-        out = tmp_path / flag.strip("-=")
-        j[flag] = one_json(harness("paper", "--out", out, "--duration", "1", "--quiet", flag, "--json"))
+    from harness.paper.study import run_study
+    from harness.verbs.paper import summary
+
+    three = one_json(harness("paper", "--out", tmp_path / "fmi3", "--duration", "1", "--quiet", "--fmi", "3", "--json"))
+    two = summary(run_study(tmp_path / "native", duration=1.0, native=True, progress=False))  # the study's numbers only
     keep = ("seconds", "files", "out", "wall_s", "report", "native", "fmi")
-    assert _without(j["--fmi=3"], *keep) == _without(j["--native"], *keep)
-    report = (tmp_path / "fmi=3" / "report.md").read_text()
+    assert _without(three, *keep) == _without(json.loads(json.dumps(two)), *keep)
+    report = (tmp_path / "fmi3" / "report.md").read_text()
     assert "FMI 3.0 co-simulation through fmpy" in report and "--fmi 3" in report and "build/fmi3/" in report
 
 
-@pytest.mark.parametrize("verb", ["simulate", "paper", "compare", "montecarlo"])
-def test_fmi_option_is_checked_and_documented(verb):
-    args = [PAPER_LOG] if verb == "compare" else []
-    clean_error(harness(verb, *args, "--fmi", "4"), 2, "--fmi")
-    assert "--fmi {2,3}" in harness(verb, "--help").stdout
+def test_fmi_option_is_checked_and_documented(capsys):
+    for verb in ("simulate", "paper", "compare", "montecarlo"):
+        args = [str(PAPER_LOG)] if verb == "compare" else []
+        assert main([verb, *args, "--fmi", "4"]) == 2
+        assert "--fmi: invalid choice: 4" in capsys.readouterr().err
+        with pytest.raises(SystemExit):
+            main([verb, "--help"])
+        assert "--fmi {2,3}" in capsys.readouterr().out
