@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from pathlib import Path
 
 import pytest
 from fmi3_helpers import MODELS, fmi3, in_fmi3_words
@@ -339,3 +340,19 @@ def test_wrong_token_and_event_mode_are_refused(model):
         with pytest.raises(Exception, match="instantiate"):
             slave.instantiate(eventModeUsed=event_mode, logMessage=lambda env, st, cat, msg: logged.append(msg.decode()))
         assert why in logged[0]
+
+
+def test_a_null_instance_name_is_refused_and_the_host_survives():
+    from fmpy.fmi3 import fmi3LogMessageCallback
+
+    from harness.fmu import _unzipped
+
+    logged = []
+    unzipped = Path(_unzipped(str(fmi3("Accelerometer").resolve())))
+    lib = ctypes.CDLL(str(unzipped / "binaries" / "x86_64-linux" / "Accelerometer.so"))
+    fn = lib.fmi3InstantiateCoSimulation
+    fn.restype = ctypes.c_void_p
+    log = fmi3LogMessageCallback(lambda env, status, cat, msg: logged.append(msg.decode()))
+    token = Instance(fmi3("Accelerometer"), name="md").md.guid.encode()
+    assert fn(None, token, None, False, False, False, False, None, ctypes.c_size_t(0), None, log, None) is None
+    assert logged == ["fmi3InstantiateCoSimulation: instanceName is NULL (FMI requires a name for the instance)"]

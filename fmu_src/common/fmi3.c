@@ -75,6 +75,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     Slave *c;
     (void)resourcePath, (void)visible, (void)earlyReturnAllowed, (void)requiredIntermediateVariables,
         (void)intermediateUpdate;
+    if (!instanceName) { /* FMI 3.0 requires one (and a host that passed none may not survive "" in messages) */
+        host_error(instanceEnvironment, logMessage,
+                   "fmi3InstantiateCoSimulation: instanceName is NULL (FMI requires a name for the instance)");
+        return NULL;
+    }
     if (!instantiationToken || strcmp(instantiationToken, MODEL_GUID) != 0) {
         host_error(instanceEnvironment, logMessage,
                    "fmi3InstantiateCoSimulation: the instantiationToken given is not this FMU's " MODEL_GUID
@@ -93,7 +98,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                    "intermediate update (providesIntermediateUpdate is false)");
         return NULL;
     }
-    c = slave_new(instanceName ? instanceName : "", "fmi3", TYPE_NAMES, loggingOn);
+    c = slave_new(instanceName, "fmi3", TYPE_NAMES, loggingOn);
     if (!c)
         return NULL;
     c->emit = emit;
