@@ -22,7 +22,8 @@ from fmu_src.common.variables import AXES
 from . import eq4, logfile, scenario
 from .bands import Band, BandContext, band_margin, open_band
 from .errors import UserError
-from .log_settings import ADC_BITS, DEFAULT_PRESET, LOG_METADATA, SUPPLY, VREF, Sources, device_preset, metadata_line, metadata_number
+from .log_settings import (ADC_BITS, DEFAULT_PRESET, LOG_METADATA, SUPPLY, VREF, Sources, device_preset, metadata_line,
+                           metadata_number)
 from .montecarlo import MonteCarloSettings
 from .scenario import Scenario
 from .summary import stats
@@ -138,9 +139,9 @@ def settings_for(log: logfile.Log, preset=None, gravity="Kyiv", supply=None, adc
     device = log.metadata.get("device", "").strip()
     preset = src.pick("preset", preset, device_preset(device), DEFAULT_PRESET,
                       log_source=f"{LOG_METADATA} (device: {device})")
-    supply = src.pick("supply", supply, metadata_number(log, *SUPPLY), 3.0)
-    bits = src.pick("adc_bits", adc_bits, metadata_number(log, *ADC_BITS), 10)
-    vref = src.pick("vref", vref, metadata_number(log, *VREF), 5.0)
+    supply = src.pick("supply", supply, metadata_number(log, SUPPLY), 3.0)
+    bits = src.pick("adc_bits", adc_bits, metadata_number(log, ADC_BITS), 10)
+    vref = src.pick("vref", vref, metadata_number(log, VREF), 5.0)
     sources = src.sources
     sources["gravity"] = "option" if gravity != "Kyiv" else "default"
     values = scenario.accelerometer_values(preset)
