@@ -18,6 +18,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+import system_packages
 import wine_helpers
 from fmi3_helpers import fmi3
 from native_helpers import ROOT, all_vector_ids, have
@@ -99,7 +100,7 @@ def test_linux_driver_under_valgrind(linux_driver, unzipped):
 
 
 def test_windows_driver_under_wine_runs_every_vector_bit_for_bit(unzipped, tmp_path):
-    wine_helpers.require_wine()
+    system_packages.need(wine_helpers.DEBIAN_PACKAGE, wine_helpers.wine() is not None)
     exe = wine_helpers.compile_exe([SOURCE], tmp_path / "driver3.exe", includes=[native.fmi_headers()])
     ids = all_vector_ids()
     r = wine_helpers.run([exe, *_args(unzipped, ids)], timeout=600)

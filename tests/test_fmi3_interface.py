@@ -21,6 +21,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from native_helpers import have, native, vectors
 
+import system_packages
 from fmu_src.common.description import LOG_CATEGORIES
 
 FMUSIM = Path("/work/shared/tools/fmusim")
@@ -80,12 +81,19 @@ def test_fmpy_simulates_as_fmi2(model):
         assert np.array_equal(runs[0][name], runs[1][name]), name
 
 
+# the shared libraries fmusim loads -> the Debian package of each
+FMUSIM_LIBS = {"libxml2": "libxml2", "libminizip": "libminizip1", "libsundials_cvode": "libsundials-cvode6"}
+
+
 def _fmusim_ok() -> str | None:
+    """None when fmusim runs here; else why not (its Debian packages: a skip, or a failure in CI)."""
     if not FMUSIM.exists():
         return f"{FMUSIM} is not here (only the project's machines have ../shared/tools)"
     r = subprocess.run([str(FMUSIM), "--version"], capture_output=True, text=True)
     if "error while loading shared libraries" in r.stderr:
-        return "fmusim needs Debian's libxml2, libminizip1 and libsundials-cvode6: " + r.stderr.strip()
+        for soname, package in FMUSIM_LIBS.items():
+            system_packages.need(package, soname not in r.stderr)
+        return "fmusim cannot load its libraries: " + r.stderr.strip()
     return None
 
 
