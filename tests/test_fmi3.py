@@ -290,6 +290,20 @@ def test_a_state_of_another_model_is_refused():
             a.deserialize(blob)
 
 
+def test_a_state_handle_of_another_model_is_refused_and_left_alone():
+    """Issue 14 items 4 and 7 on FMI 3.0: another model's handle is neither restored nor freed."""
+    with Instance(fmi3("GravitySource"), name="g") as g, Instance(fmi3("Accelerometer"), name="a") as a:
+        foreign = g.get_state()
+        with pytest.raises(FmuError, match="fmi3SetFMUState"):
+            a.set_state(foreign)
+    with Instance(fmi3("GravitySource"), name="g") as g, Instance(fmi3("Accelerometer"), name="a") as a:
+        foreign = g.get_state()
+        with pytest.raises(FmuError, match="fmi3FreeFMUState: not a state of this FMU"):
+            a.free_state(foreign)
+        g.set_state(foreign)  # still its owner's, and whole
+        g.free_state(foreign)
+
+
 def test_many_instances_in_one_process_are_independent():
     seeds = [1, 2, 3, 4, 5, 6]
     path = fmi3("Accelerometer")

@@ -367,6 +367,8 @@ fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
     ENTER(fmi3FreeFMUState, MASK_fmi2FMUstate);
+    if (state_foreign(FMUState))
+        return (fmi3Status)fail(c, "fmi3FreeFMUState: not a state of this FMU (left alone)");
     state_free(FMUState);
     return fmi3OK;
 }
