@@ -146,8 +146,9 @@ def fmi_headers() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def compile_guard(out: Path) -> Path:
-    """The C guard that fronts every pythonfmu binary (fmu_src/common/guard.c)."""
+def compile_guard(out: Path, guid: str) -> Path:
+    """The C guard that fronts a pythonfmu binary (fmu_src/common/guard.c), for the model of `guid`
+    (one per model: it refuses another GUID and tags its FMU states with it)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))
     from fmu_src.common.description import LOG_CATEGORIES
@@ -156,6 +157,7 @@ def compile_guard(out: Path) -> Path:
     categories = ",".join(f'"{name}"' for name in LOG_CATEGORIES)
     cmd = [
         "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11", f"-DADXL_LOG_CATEGORIES={categories}",
+        f'-DADXL_MODEL_GUID="{guid}"',
         f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
     ]
     subprocess.run(cmd, check=True)
@@ -166,17 +168,12 @@ def compile_guard(out: Path) -> Path:
 # packages an FMU imports besides common/ and its own
 USES = {"empty": ("accelerometer",)}
 
-ENTRY = '''"""Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py)."""
-# pythonfmu 0.7.0 runs this file again at every fmi2Instantiate and then releases a
-# reference to this module's dict that it never took (a borrowed PyModule_GetDict);
-# taking one reference per run keeps the dict alive however many instances follow.
-globals().setdefault("_refs_taken_for_pythonfmu", []).append(globals())
+ENTRY = '''# Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py). It defines no
+# class on purpose: pythonfmu 0.7.0 runs it again at every fmi2Instantiate and leaks memory for
+# every class it defines (see {top}/common/pythonfmu_entry.py).
+from {top}.common.pythonfmu_entry import adopt
 
-from {top}.{package}.slave import {identifier} as _Slave
-
-
-class {identifier}(_Slave):
-    pass
+adopt(globals(), "{top}.{package}.slave", "{identifier}")
 '''
 
 
@@ -228,18 +225,19 @@ def build_pythonfmu(identifier: str, package: str, dest: Path, guard: Path | Non
 
 def build_all() -> None:
     BUILD.mkdir(exist_ok=True)
-    guard = compile_guard(BUILD / "obj" / "guard.so")
-    for identifier, package in PYTHON_FMUS.items():
-        log(f"building build/{identifier}.fmu")
-        build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
+    for model in MODELS:
+        log(f"building build/{model.identifier}.fmu")
+        guard = compile_guard(BUILD / "obj" / f"guard_{model.identifier}.so", model.definition.guid)
+        build_pythonfmu(model.identifier, model.package, BUILD / f"{model.identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
     # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP,
-    # the firmware for the UNO and the virtual UNO that runs it
-    from tools.build_steps import firmware, native, ssp
+    # the FMI 3.0 FMUs, the firmware for the UNO and the virtual UNO that runs it
+    from tools.build_steps import firmware, fmi3, native, ssp
 
     ssp.build(BUILD)
     native.build(BUILD / "native")
+    fmi3.build(BUILD / "fmi3")  # the same models as FMI 3.0 FMUs
     firmware.build(BUILD / "firmware")
 
 
