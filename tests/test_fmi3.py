@@ -116,7 +116,7 @@ def test_accelerometer_errors_read_the_same_in_fmi3(case):
 
 OTHER_CASES = {
     ("GravitySource", "latitude out of range"): (dict(latitude=100.0), None),
-    ("GravitySource", "tunable refused in step"): ({}, lambda i: i.set(gamma_equator=0.0)),
+    ("GravitySource", "tunable refused in step"): ({}, lambda i: i.set(gamma_equator=-1.0)),
     ("GravitySource", "no inputs, h < 0"): ({}, lambda i: i.step(-1.0)),
     ("ArduinoADC", "bits fixed"): ({}, lambda i: i.set(bits=12)),
     ("ArduinoADC", "bits out of range"): (dict(bits=30), None),
@@ -137,7 +137,7 @@ def test_other_models_errors_read_the_same_in_fmi3(model, case):
 def test_messages_name_the_variable_value_and_range():
     _, got = _both("Accelerometer", {}, lambda i: i.set(bandwidth_y=2e6))
     assert got == ("fmi3SetFloat64",
-                   ["Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: > 0 and <= 1e+06 Hz); keeps 50.0"])
+                   ["Accelerometer 'dev': bandwidth_y = 2000000.0 is out of range (valid: >= 1e-06 and <= 1e+06 Hz); keeps 50.0"])
 
 
 def test_percent_in_an_instance_name_is_not_escaped():
@@ -223,12 +223,11 @@ def test_last_successful_time():
     """fmi3DoStep's lastSuccessfulTime (FMI 2.0: fmi2GetRealStatus(fmi2LastSuccessfulTime))."""
     with Instance(fmi3("Accelerometer"), name="time", start_time=5.0) as inst:
         assert inst.raw.doStep(5.0, 0.25) == (False, False, False, 5.25)
-        inst.set(ax_in=math.nan)
         flags, last = [ctypes.c_bool(True) for _ in range(3)], ctypes.c_double(-1.0)
         do_step = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
                                    *[ctypes.POINTER(ctypes.c_bool)] * 3, ctypes.POINTER(ctypes.c_double))
         raw = do_step(("fmi3DoStep", inst.raw.dll))  # the call itself, without fmpy's raise on an error
-        assert raw(inst.raw.component, 5.25, 0.25, True, *map(ctypes.byref, flags), ctypes.byref(last)) == 3
+        assert raw(inst.raw.component, 5.25, -0.25, True, *map(ctypes.byref, flags), ctypes.byref(last)) == 3
         assert last.value == 5.25 and [f.value for f in flags] == [False] * 3  # a refused step leaves the time
 
 
@@ -240,8 +239,8 @@ def test_status_and_logging_calls_answer_alike():
 
 @pytest.mark.parametrize("check", ["huge inputs", "tunable sensitivity"])
 def test_outputs_equal_fmi2(check):
-    if check == "huge inputs":  # 1e308 + 1e308 overflows a sum; each input is finite all the same
-        start, action = {"noise_enabled": False}, lambda i: (i.set(ax_in=1e308, ay_in=1e308), i.step(0.01), i.get(*OUT))[2]
+    if check == "huge inputs":  # the declared maximum input on two axes (issue 14; 1e308 before)
+        start, action = {"noise_enabled": False}, lambda i: (i.set(ax_in=1e6, ay_in=1e6), i.step(0.01), i.get(*OUT))[2]
     else:  # the output voltage depends directly on the sensitivity: no step needed
         start = {"ax_in": G_N, "noise_enabled": False}
         action = lambda i: (i.get("vx_out"), i.set(sensitivity_x=0.6), i.get("vx_out"))  # noqa: E731
