@@ -8,14 +8,16 @@ POSITIONS = {"x-up": (1, 0, 0), "x-down": (-1, 0, 0), "y-up": (0, 1, 0), "y-down
              "z-up": (0, 0, 1), "z-down": (0, 0, -1)}
 
 
-def write_log(path, dead: dict, device: str = "ADXL335", repeats: int = 2, rows: int = 12):
-    """Every position `repeats` times; `dead`: axis -> the count it reads whatever the position."""
+def write_log(path, dead: dict, device: str = "ADXL335", repeats: int = 2, rows: int = 12, shift=None):
+    """Every position `repeats` times; `dead`: axis -> the count it reads whatever the position;
+    `shift`: (repeat, position) -> counts added to every axis of that placement (a moved board)."""
     lines = [f"# device: {device}", "# adc_bits: 10", "# vref: 5.0", "# supply: 3.0", "t_s,x,y,z,orientation"]
     t = 0.0
-    for _ in range(repeats):
+    for rep in range(repeats):
         for name, u in POSITIONS.items():
+            extra = (shift or {}).get((rep, name), 0)
             for i in range(rows):
-                c = [int(ZERO_G + PER_G * u[k] + (i % 3) * 0.5) for k in range(3)]
+                c = [int(ZERO_G + PER_G * u[k] + (i % 3) * 0.5) + extra for k in range(3)]
                 for axis, value in dead.items():
                     c["xyz".index(axis)] = value
                 lines.append(f"{t:.2f},{c[0]},{c[1]},{c[2]},{name}")

@@ -62,10 +62,11 @@ class Cluster:
                         "--no-dashboard", "--memory-limit", "0", "--name", f"w{i}",
                         "--local-directory", str(self.tmp / f"worker{i}"))
         # wait until every worker has registered (the scheduler file lists none: ask the scheduler)
-        from distributed import Client
+        if workers:
+            from distributed import Client
 
-        with Client(self.address, timeout="30s") as c:
-            c.wait_for_workers(workers, timeout=START_S)
+            with Client(self.address, timeout="30s") as c:
+                c.wait_for_workers(workers, timeout=START_S)
         return self.address
 
     def _alive_or_fail(self, deadline: float) -> None:
@@ -132,3 +133,14 @@ def test_campaign_on_a_cluster_started_as_documented_equals_the_local_cluster(cl
 def test_the_scheduler_needs_nothing_of_the_project(cluster, tmp_path, local):
     csv, d = _remote(cluster, tmp_path, cluster.start(workers=1, scheduler=SCHEDULER_WITHOUT_PROJECT))
     assert csv == local[0]
+
+
+def test_a_scheduler_without_workers_is_said_not_waited_for(cluster, tmp_path):
+    """Tasks on a scheduler no worker has joined wait for ever: the command says so instead."""
+    address = cluster.start(workers=0)
+    p = harness(tmp_path, "montecarlo", *CAMPAIGN, "--scheduler", address, "--connect-timeout", "2",
+                "--out", str(tmp_path / "none"))
+    assert p.returncode == 3, (p.returncode, p.stderr[-3000:])
+    assert "Traceback" not in p.stderr
+    d = json.loads(p.stdout)
+    assert d["ok"] is False and "no worker" in d["error"] and f"dask worker {address}" in d["error"], d
