@@ -7,7 +7,7 @@ import json
 import pkgutil
 import sys
 
-from . import verbs
+from . import seeds, verbs
 from .errors import BAD_INPUT, OK, USAGE, UserError
 
 
@@ -89,8 +89,12 @@ def main(argv=None) -> int:
         p.print_help(sys.stderr)
         return USAGE
     try:
+        if getattr(args, "seed", None) is not None:  # every verb's --seed, one check, before the verb runs
+            seeds.check(args.seed)
         return int(args._run(args) or 0)
     except KeyboardInterrupt:
+        if getattr(args, "json", False):  # --json promises one JSON object, also when interrupted
+            print(json.dumps({"ok": False, "error": "interrupted (Ctrl-C)"}))
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `... | head`: the reader left; not an error of ours

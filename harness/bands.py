@@ -222,7 +222,7 @@ class MonteCarloBand:
 
     def _shared_client(self):
         if self._client is None:
-            self._cm = montecarlo.client(int(self.settings.workers), self.settings.scheduler)
+            self._cm = montecarlo.client(int(self.settings.workers), self.settings.target())
             self._client = self._cm.__enter__()
         return self._client
 

@@ -48,9 +48,9 @@ from fmu_src.common.variables import AXES, G_N
 from fmu_src.gravity.definition import GRAVITY
 from fmu_src.gravity.model import normal_gravity
 
-from . import chain, logfile, orientations, presets, scenario
+from . import chain, logfile, orientations, presets, scenario, seeds
 from .errors import UserError
-from .positions import REQUIRED, missing_orientations, positions_from_logs
+from .positions import ALIGNED_COS, REQUIRED, Position, missing_orientations, positions_from_logs
 from .log_settings import (ADC_BITS, DEFAULT_PRESET, HEIGHT, LATITUDE, LOG_METADATA, SUPPLY, VREF, Sources, device_preset,
                            metadata_number)
 COUPLING_NOTE = ("coupling c_ij = misalignment_ij + cross_axis_ij: both multiply the same input u_j, so only "
@@ -59,6 +59,10 @@ MAGNITUDE_TOLERANCE = 0.3  # g: how far a static position's magnitude may be fro
 SUPPLY_AGREEMENT_SIGMAS = 3.0  # the axes' implied supplies agree when every pair is within this many sigma
 STATIC_STD_G = 0.05  # g: a within-position scatter above this suggests the board moved
 VERIFY_TOLERANCE = 0.5  # counts
+# An axis responds when its up and down positions differ by at least this fraction of what the
+# nominal sensitivity gives (2 g): the datasheet's worst device gives 0.9 of it, a stuck, unplugged
+# or clipped output about 0 (a wrong supply, vref or adc_bits is left to the magnitude check)
+MIN_RESPONSE = 0.25
 
 
 @dataclass
@@ -224,6 +228,31 @@ def fit_axis(axis: str, y: np.ndarray, u: np.ndarray, st: Settings, vs_ref: floa
     return fitted, resid
 
 
+def check_response(positions: Sequence[Position], st: Settings, axes, counts_per_g: float, nominal: float) -> None:
+    """Refuse axes that do not respond: per axis, the mean count of its up positions minus that of
+    its down positions, against the 2 g a device with the nominal sensitivity gives (`counts_per_g`
+    at the site's gravity).  A dead axis would otherwise end the fit in a division by zero, or
+    pass as a device with no sensitivity."""
+    dead = []
+    for a in axes:
+        i = AXES.index(a)
+        up = [p.mean_counts[i] for p in positions if p.direction[i] >= ALIGNED_COS]
+        down = [p.mean_counts[i] for p in positions if -p.direction[i] >= ALIGNED_COS]
+        read = sorted({round(p.mean_counts[i], 1) for p in positions})
+        response = (float(np.mean(up)) - float(np.mean(down))) / (2.0 * counts_per_g)
+        if abs(response) < MIN_RESPONSE:
+            top = 2 ** st.adc_bits - 1
+            rail = " (the ADC's rail)" if read in ([0.0], [float(top)]) else ""
+            shown = f"{read[0]:g}{rail} in every position" if len(read) == 1 else f"{read[0]:g}..{read[-1]:g}"
+            dead.append(f"the {a} axis does not respond: it reads {shown}, {a}-up and {a}-down differ by "
+                        f"{float(np.mean(up)) - float(np.mean(down)):+.1f} counts where a working device gives about "
+                        f"{2.0 * counts_per_g:.0f} (the nominal {nominal:g} V/g at {st.supply:g} V, ADC {st.adc_bits} bits, "
+                        f"vref {st.vref:g} V)")
+    if dead:
+        raise UserError("; ".join(dead) + ". Check that axis's wiring (a stuck, unconnected or clipped output) "
+                        "before calibrating")
+
+
 def fit(positions: list, st: Settings, magnitude_tolerance: float = MAGNITUDE_TOLERANCE) -> Calibration:
     """The per-axis least squares over the positions, with the checks that make it meaningful."""
     missing = missing_orientations(positions)
@@ -239,6 +268,9 @@ def fit(positions: list, st: Settings, magnitude_tolerance: float = MAGNITUDE_TO
     g_ratio = st.g_local / G_N
     u = np.array([p.direction for p in positions], dtype=float) * g_ratio
     counts = np.array([p.mean_counts for p in positions], dtype=float)
+    lsb = st.vref / 2 ** st.adc_bits
+    k_nominal = float(values["sensitivity_nominal"]) * st.supply / vs_ref / lsb  # counts per g
+    check_response(positions, st, axes, k_nominal * g_ratio, float(values["sensitivity_nominal"]))
     fits = {}
     for a in axes:
         f, resid = fit_axis(a, counts[:, AXES.index(a)], u, st, vs_ref)
@@ -246,8 +278,6 @@ def fit(positions: list, st: Settings, magnitude_tolerance: float = MAGNITUDE_TO
         for p, r in zip(positions, resid):
             p.residual_counts.append(float(r))
     warnings = []
-    lsb = st.vref / 2 ** st.adc_bits
-    k_nominal = float(values["sensitivity_nominal"]) * st.supply / vs_ref / lsb  # counts per g
     if len(axes) == 3:
         o = np.array([fits[a].zero_g_counts.value for a in axes])
         for p, c in zip(positions, counts):
@@ -415,6 +445,7 @@ class Check:
 def verify(cal: Calibration, values: dict, adc: Optional[str] = None, duration: float = 5.0, rate: float = 100.0,
            seed: int = 1, native: bool = False) -> list[Check]:
     """Every position through the bench FMU chain with the calibrated Accelerometer; mean counts."""
+    seeds.check(seed)
     st = cal.settings
     axes = AXES[: st.channels]
     adc_name = adc or scenario.default_adc()
@@ -422,9 +453,9 @@ def verify(cal: Calibration, values: dict, adc: Optional[str] = None, duration: 
     grav = {**scenario.load(st.gravity, "GravitySource").values, "latitude": st.latitude, "height": st.height}
     checks = []
     for n, p in enumerate(cal.positions):
-        acc = {**values, "seed": int(seed) + n}
+        acc = {**values, "seed": seeds.derived(seed, n)}
         g = {**grav, **dict(orientations.angles(p.orientation))}
-        out = chain.simulate(acc, g, {**adc_values, "seed": int(seed) + 1000 + n}, duration=duration, rate=rate,
+        out = chain.simulate(acc, g, {**adc_values, "seed": seeds.derived(seed, 1000 + n)}, duration=duration, rate=rate,
                              native=native)
         sim = [float(np.mean(out[f"{a}_counts"])) for a in axes]
         logged = [p.mean_counts[AXES.index(a)] for a in axes]

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,7 +51,9 @@ BAD_ORIENTATION = "bad orientation"
 NOT_UTF8 = "not UTF-8"
 PARTIAL = "partial line"  # set by the serial logger (first line after (re)connecting, torn lines)
 TOO_LONG = "line too long"  # set by the serial logger (no newline for MAX_LINE bytes)
-REASONS = (EMPTY, FIELD_COUNT, NON_NUMERIC, NOT_FINITE, OUT_OF_RANGE, BAD_ORIENTATION, NOT_UTF8, PARTIAL, TOO_LONG)
+OTHER_ADC_BITS = "other adc_bits"  # set by the serial logger (a row after the device announced another resolution)
+REASONS = (EMPTY, FIELD_COUNT, NON_NUMERIC, NOT_FINITE, OUT_OF_RANGE, BAD_ORIENTATION, NOT_UTF8, PARTIAL, TOO_LONG,
+           OTHER_ADC_BITS)
 
 _META = re.compile(r"#\s*([A-Za-z_][A-Za-z0-9_]*)\s*:\s?(.*)")
 _KEY = re.compile(r"[a-z_][a-z0-9_]*")
@@ -223,6 +226,38 @@ def _decode(raw: bytes) -> Optional[str]:
         return None
 
 
+def _not_a_file(path: Path, fd: int) -> Optional[str]:
+    """Why the open `fd` of `path` is no log file, and what to do instead; None for a regular file."""
+    mode = os.fstat(fd).st_mode
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return f"{path}: a directory, not a log file; give the log file in it"
+    if stat.S_ISFIFO(mode):
+        return (f"{path}: not a regular file but a FIFO (named pipe), read until its writer ends; a log is a "
+                "finished file: save the stream into one first, then give that file")
+    if os.isatty(fd):
+        return (f"{path}: not a regular file but a terminal (a serial port?); to record the device on it, run "
+                f"`python -m harness log --port {path} --out FILE`, then give FILE here")
+    if stat.S_ISCHR(mode):
+        return f"{path}: not a regular file but a character device; give a log file"
+    return f"{path}: not a regular file (a socket or a block device); give a log file"
+
+
+def _read_regular(path: Path) -> bytes:
+    """The bytes of a regular file, opened without blocking: a FIFO or a serial port would block
+    the open or the read for ever, /dev/zero fill the memory (LogError saying what to do instead)."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))  # POSIX only
+    try:
+        why = _not_a_file(path, fd)
+        if why:
+            raise LogError(why)
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            return f.read()
+    finally:
+        os.close(fd)
+
+
 def read(path: Union[str, Path], adc_max: int | None = None) -> Log:
     """Read a log.  Bad rows become `problems` (never dropped); a file that has
     no header, cannot be opened or is empty raises LogError.
@@ -232,7 +267,7 @@ def read(path: Union[str, Path], adc_max: int | None = None) -> Log:
     """
     path = Path(path)
     try:
-        data = path.read_bytes()
+        data = _read_regular(path)
     except OSError as e:
         raise LogError(f"{path}: cannot read the log: {e.strerror or e}") from None
     if data.startswith(b"\xef\xbb\xbf"):  # a UTF-8 BOM (spreadsheet exports)

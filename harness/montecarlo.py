@@ -28,13 +28,16 @@ import csv
 import json
 import logging
 import math
+import pickle
+import signal
 import sys
+import threading
 import time
 import uuid
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Iterator, Optional
+from typing import Iterator, Optional, Union
 
 import numpy as np
 from tqdm import tqdm
@@ -43,13 +46,12 @@ from fmu_src.accelerometer.definition import ACCELEROMETER
 from fmu_src.common.variables import AXES
 from fmu_src.models import MODELS
 
-from . import chain, tolerances
+from . import chain, dask_connect, seeds, tolerances
 from .errors import UserError
 from .fmu import fmu_path
 
 PERCENTILES = (0.5, 2.5, 50.0, 97.5, 99.5)
 MAX_INSTANCES = 1_000_000
-MAX_SEED = 2**31 - 1  # the FMUs' seed range
 MAX_WORKERS = 256
 
 
@@ -61,14 +63,24 @@ class MonteCarloSettings:
     seed: Optional[int] = None  # None: the comparison's seed
     workers: int = 2  # LocalCluster worker processes
     scheduler: Optional[str] = None  # an existing Dask scheduler instead
+    connect_timeout: float = dask_connect.DEFAULT_TIMEOUT  # s, for the scheduler
 
     def check(self) -> None:
         if not 1 <= int(self.n) <= MAX_INSTANCES:
             raise UserError(f"--mc-n {self.n}: expected 1..{MAX_INSTANCES} instances")
         if not 1 <= int(self.workers) <= MAX_WORKERS:
             raise UserError(f"--mc-workers {self.workers}: expected 1..{MAX_WORKERS} worker processes")
-        if self.seed is not None and not 0 <= int(self.seed) <= MAX_SEED:
-            raise UserError(f"seed {self.seed}: expected an integer 0..{MAX_SEED}")
+        if self.seed is not None:
+            seeds.check(self.seed)
+        dask_connect.check_timeout(self.connect_timeout, "--mc-connect-timeout")
+        if self.scheduler is not None:
+            dask_connect.parse(self.scheduler, "--mc-scheduler")
+
+    def target(self) -> Optional[dask_connect.Target]:
+        """The scheduler to connect to, named by compare's options in every message; None: a LocalCluster."""
+        if self.scheduler is None:
+            return None
+        return dask_connect.Target(self.scheduler, self.connect_timeout, "--mc-scheduler", "--mc-connect-timeout")
 
 
 # -- the instances -------------------------------------------------------------------
@@ -109,8 +121,8 @@ def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
     out = []
     for i in range(n):
         rng = instance_rng(seed, i)
-        accel_seed = int(rng.integers(0, MAX_SEED, endpoint=True))
-        adc_seed = int(rng.integers(0, MAX_SEED, endpoint=True))
+        accel_seed = int(rng.integers(seeds.MIN_SEED, seeds.MAX_SEED, endpoint=True))
+        adc_seed = int(rng.integers(seeds.MIN_SEED, seeds.MAX_SEED, endpoint=True))
         params, drawn = tolerances.draw(family, base, rng)
         params["seed"] = accel_seed
         out.append(DeviceInstance(i, params, adc_seed, drawn))
@@ -131,17 +143,24 @@ def simulate_instance(index: int, accelerometer: dict, gravity: dict, adc: dict,
 
 
 # -- the cluster -------------------------------------------------------------------------
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run in each LocalCluster worker process as it starts (`preload=[__name__]`):
+    SIGINT ignored there.  A terminal's Ctrl-C goes to the whole process group: the command, not
+    every worker, answers it (each worker printed a KeyboardInterrupt traceback) and closes the
+    cluster, which stops its workers."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @contextmanager
-def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
-    """A dask.distributed Client: on `scheduler` if given, else on a fresh LocalCluster of
-    `workers` single-threaded processes (closed on exit)."""
+def client(workers: int = 2, scheduler: Union[None, str, dask_connect.Target] = None) -> Iterator:
+    """A dask.distributed Client: on `scheduler` (an address, or a Target with its timeout) if given,
+    else on a fresh LocalCluster of `workers` single-threaded processes (closed on exit)."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        try:
-            c = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as e:
-            raise UserError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({e})") from None
+        target = scheduler if isinstance(scheduler, dask_connect.Target) else dask_connect.Target(scheduler)
+        c = dask_connect.connect(target)
         try:
             yield c
         finally:
@@ -150,8 +169,8 @@ def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
     if not 1 <= int(workers) <= MAX_WORKERS:
         raise UserError(f"--workers {workers}: expected 1..{MAX_WORKERS} worker processes")
     try:
-        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR, memory_limit=0)
+        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR, memory_limit=0, preload=[__name__])
     except RuntimeError as e:  # the worker processes did not come up (they re-import __main__: see below)
         raise UserError(f"could not start a LocalCluster of {workers} worker process(es): {e}; a script that "
                         "runs a campaign must do so under `if __name__ == '__main__':` (workers are spawned)") from None
@@ -163,12 +182,30 @@ def client(workers: int = 2, scheduler: Optional[str] = None) -> Iterator:
         cluster.close()
 
 
+class _Call:
+    """A function call as pickle bytes: unpickling them makes the call (pickle's REDUCE).  The task
+    `pickle.loads(bytes)` is all the scheduler sees, which unpickles the task graph too: it needs the
+    standard library, not this project (a scheduler from any environment with Dask will do); the
+    worker, which has the project installed, unpickles the bytes and so runs the instance."""
+
+    def __init__(self, fn, args: tuple) -> None:
+        self.fn, self.args = fn, args
+
+    def __reduce__(self):
+        return self.fn, self.args
+
+    @classmethod
+    def pickled(cls, fn, *args) -> bytes:
+        return pickle.dumps(cls(fn, args), protocol=pickle.HIGHEST_PROTOCOL)
+
+
 def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label: str = "instances") -> list[dict]:
     """Submit (index, accelerometer, adc) tasks; results in index order whatever order they finish."""
     from dask.distributed import as_completed  # dask: 0.4 s to import, see write_histogram
 
     token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler may hold other campaigns' tasks
-    futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, setup.native,
+    futures = [c.submit(pickle.loads, _Call.pickled(simulate_instance, i, acc, setup.gravity, adc, setup.duration,
+                                                    setup.rate, setup.native),
                         key=f"adxl-mc-{token}-{i}", pure=False) for i, acc, adc in tasks]
     results: dict[int, dict] = {}
     bar = tqdm(total=len(futures), desc=label, unit="dev", file=sys.stderr, disable=not progress, leave=False)
@@ -180,6 +217,9 @@ def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label:
                 raise UserError(f"instance {fut.key.rsplit('-', 1)[1]} failed in its worker: {e}") from None
             results[r["index"]] = r
             bar.update(1)
+    except BaseException:  # Ctrl-C or a failed instance: the rest need not run (a shared scheduler)
+        c.cancel(futures)
+        raise
     finally:
         bar.close()
     return [results[i] for i, _, _ in tasks]
@@ -212,8 +252,7 @@ class Campaign:
 def _check(n: int, seed: int, setup: Setup) -> None:
     if not 1 <= int(n) <= MAX_INSTANCES:
         raise UserError(f"--n {n}: expected 1..{MAX_INSTANCES} instances")
-    if not 0 <= int(seed) <= MAX_SEED:
-        raise UserError(f"--seed {seed}: expected an integer 0..{MAX_SEED}")
+    seeds.check(seed)
     if not (math.isfinite(setup.duration) and setup.duration > 0):
         raise UserError(f"--duration {setup.duration!r}: expected a positive number of seconds")
     if not (math.isfinite(setup.rate) and 0 < setup.rate <= 1e6):
@@ -227,14 +266,14 @@ def _check(n: int, seed: int, setup: Setup) -> None:
             raise UserError(f"{'--native: ' if setup.native else ''}{e}") from None
 
 
-def campaign(setup: Setup, n: int, seed: int, workers: int = 2, scheduler: Optional[str] = None,
-             progress: bool = True, c=None) -> Campaign:
+def campaign(setup: Setup, n: int, seed: int, workers: int = 2,
+             scheduler: Union[None, str, dask_connect.Target] = None, progress: bool = True, c=None) -> Campaign:
     """Draw, simulate (the instances and the preset itself) and summarise.  `c`: an open Client to reuse."""
     _check(n, seed, setup)
     insts = draw_instances(setup, n, seed)
     typical_acc = {**setup.accelerometer, "seed": int(seed)}
     tasks = [(d.index, d.accelerometer, {**setup.adc, "seed": d.adc_seed}) for d in insts]
-    tasks.append((n, typical_acc, {**setup.adc, "seed": (int(seed) + 1) % (MAX_SEED + 1)}))  # index n: the preset
+    tasks.append((n, typical_acc, {**setup.adc, "seed": seeds.derived(seed, 1)}))  # index n: the preset
     t0 = time.perf_counter()
     if c is None:
         with client(workers, scheduler) as cl:
@@ -260,7 +299,8 @@ def campaign(setup: Setup, n: int, seed: int, workers: int = 2, scheduler: Optio
             "supply": setup.accelerometer.get("supply_voltage"),
             "site": {k: setup.gravity[k] for k in ("latitude", "height", "roll", "pitch", "yaw") if k in setup.gravity},
             "adc_settings": {k: setup.adc[k] for k in ("bits", "vref", "noise_lsb") if k in setup.adc}}
-    return Campaign(info, int(n), int(seed), None if scheduler else int(workers), scheduler, levels, pct,
+    address = scheduler.address if isinstance(scheduler, dask_connect.Target) else scheduler
+    return Campaign(info, int(n), int(seed), None if scheduler else int(workers), address, levels, pct,
                     {"g": typical["g"], "counts": typical["counts"]}, inside, elapsed,
                     tolerances.describe(tolerances.family_of(setup.preset)), rows)
 

@@ -18,7 +18,7 @@ from fmu_src.accelerometer.definition import ACCELEROMETER
 from fmu_src.adc.definition import ADC
 from fmu_src.common.variables import AXES
 
-from . import chain, orientations, presets
+from . import chain, orientations, presets, seeds
 from .errors import UserError
 
 ACCEL_DEFAULTS = ACCELEROMETER.starts("parameter")
@@ -107,8 +107,7 @@ class Scenario:
             raise UserError(f"duration {self.duration} s at {self.rate} Hz is less than one step")
         if self.steps > MAX_STEPS:
             raise UserError(f"duration {self.duration} s at {self.rate} Hz is {self.steps} steps; expected at most {MAX_STEPS}")
-        if not 0 <= int(self.seed) <= 2147483646:
-            raise UserError(f"seed = {self.seed!r}: expected an integer 0..2147483646 (the ADC takes seed + 1)")
+        seeds.check(self.seed)
         load(self.accelerometer, "Accelerometer")
         load(self.gravity, "GravitySource")
         load(self.adc or default_adc(), "ArduinoADC")
@@ -120,7 +119,7 @@ class Scenario:
                "supply_voltage": float(self.supply), "seed": int(self.seed)}
         grav = {**load(self.gravity, "GravitySource").values, **orientation_angles(self.orientation)}
         # the ADC's generator is seeded apart from the accelerometer's (the defaults 1 and 2)
-        adc = {**load(self.adc or default_adc(), "ArduinoADC").values, **self.adc_overrides, "seed": int(self.seed) + 1}
+        adc = {**load(self.adc or default_adc(), "ArduinoADC").values, **self.adc_overrides, "seed": seeds.derived(self.seed, 1)}
         return {"accelerometer": acc, "gravity": grav, "adc": adc, "duration": float(self.duration),
                 "rate": float(self.rate), "native": self.native}
 

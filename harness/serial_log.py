@@ -180,7 +180,10 @@ class Recorder:
         self.progress = progress
         self.summary = Summary(out=Path(settings.out), port=settings.port, baud=settings.baud)
         self.columns = list(SKETCH_COLUMNS)
-        self.adc_max = logfile.adc_max_from_bits(settings.adc_bits)
+        self.adc_max = logfile.adc_max_from_bits(settings.adc_bits)  # the file's, once its header is written
+        # the resolution the device announced after the header, when it is not the file's: its rows
+        # are then not this file's (kept as bad lines) until it announces the file's again
+        self.other_bits: Optional[int] = None
         self.device_meta: dict[str, str] = {}
         self.written_meta: dict[str, str] = {}
         self.started = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
@@ -298,9 +301,15 @@ class Recorder:
         if first:
             self._problem(logfile.PARTIAL, text, "the first line after opening the port may be torn: not used", n)
             return
-        r = logfile.parse_row(text, n, self.columns, self.adc_max)
+        adc_max = self.adc_max if self.other_bits is None else logfile.adc_max_from_bits(self.other_bits)
+        r = logfile.parse_row(text, n, self.columns, adc_max)
         if isinstance(r, Problem):
             self._problem(r.reason, text, r.detail, n)
+            return
+        if self.other_bits is not None:  # a good row, but in counts the file's adc_bits does not describe
+            self._problem(logfile.OTHER_ADC_BITS, text,
+                          f"the device announced adc_bits: {self.other_bits}; this log's rows are adc_bits: "
+                          f"{self.written_meta.get('adc_bits')}", n)
             return
         self._row(r)
 
@@ -317,6 +326,9 @@ class Recorder:
                 bits = int(value)
                 if not logfile.valid_adc_bits(bits):
                     raise ValueError
+                if self.header_written:
+                    self._other_resolution(bits, n)
+                    return
                 self.adc_max = logfile.adc_max_from_bits(bits)
             except ValueError:
                 lo, hi = logfile.ADC_BITS
@@ -331,6 +343,23 @@ class Recorder:
         if known != value:
             self._comment(f"the device announced {key}: {value} (the log's metadata says {known})")
             self.warn(f"serial line {n}: the device announced {key}: {value}, the log's metadata says {known}")
+
+    def _other_resolution(self, bits: int, n: int) -> None:
+        """The device announced `bits` after the file's header: the file keeps describing its rows (its
+        adc_bits cannot change), so rows at another resolution are kept as bad lines, not as rows."""
+        file_bits = int(self.written_meta.get("adc_bits", self.s.adc_bits))
+        other = None if bits == file_bits else bits
+        if other == self.other_bits:
+            return
+        if other is None:
+            self._comment(f"the device is back at adc_bits: {bits}, this log's: its rows are saved again")
+        else:
+            self._comment(f"the device announced adc_bits: {bits} (the log's metadata says {file_bits}): its rows "
+                          f"are kept as bad lines until it announces {file_bits} again")
+            self.warn(f"serial line {n}: the device announced adc_bits: {bits} after the log's header (adc_bits: "
+                      f"{file_bits}); its rows are kept as bad lines, not rows, until it announces {file_bits} "
+                      f"again: record a {bits}-bit device into a new log")
+        self.other_bits = other
 
     def _row(self, r: Row) -> None:
         now = time.monotonic()

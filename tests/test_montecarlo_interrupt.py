@@ -16,6 +16,12 @@ import time
 from cli_helpers import ROOT, one_json
 
 
+def _ctrl_c_as_in_a_terminal() -> None:
+    """SIGINT's default action in the child, as in a terminal's foreground job (a test run in the
+    background, e.g. `pytest &` in a script, would hand it an ignored SIGINT)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _group_gone(pgid: int, within_s: float) -> bool:
     deadline = time.monotonic() + within_s
     while time.monotonic() < deadline:
@@ -30,7 +36,8 @@ def _group_gone(pgid: int, within_s: float) -> bool:
 def test_ctrl_c_gives_json_and_no_worker_tracebacks(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "harness", "montecarlo", "--n", "400", "--duration", "2", "--workers", "2",
                           "--json", "--out", str(tmp_path / "mc")],
-                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=_ctrl_c_as_in_a_terminal)
     err: list[str] = []
     reader = threading.Thread(target=lambda: err.extend(iter(lambda: p.stderr.read(1), "")), daemon=True)
     reader.start()

@@ -151,13 +151,16 @@ def run(args) -> int:
         checks = cal_mod.verify(c, values, adc=args.adc, duration=args.verify_duration, rate=args.rate,
                                 seed=args.seed, native=args.native)
     reproduced = all(k.max_abs <= cal_mod.VERIFY_TOLERANCE for k in checks) if checks else None
+    # --check: the JSON's "ok" and the exit code say the same thing
+    failed = (f"check failed: a re-simulated mean is more than {cal_mod.VERIFY_TOLERANCE:g} count from the log's"
+              if args.check and reproduced is False else None)
     if args.json:
-        print(json.dumps({"ok": True, **c.as_dict(), "ssv": str(args.out) if args.out else None,
-                          "verify": [asdict(k) for k in checks], "reproduced": reproduced,
-                          "verify_tolerance_counts": cal_mod.VERIFY_TOLERANCE}))
+        print(json.dumps({"ok": failed is None, **({"error": failed} if failed else {}), **c.as_dict(),
+                          "ssv": str(args.out) if args.out else None, "verify": [asdict(k) for k in checks],
+                          "reproduced": reproduced, "verify_tolerance_counts": cal_mod.VERIFY_TOLERANCE}))
     else:
         print(render(c, args.out, checks))
-    if args.check and reproduced is False:
-        print(f"check failed: a re-simulated mean is more than {cal_mod.VERIFY_TOLERANCE:g} count from the log's", file=sys.stderr)
+    if failed:
+        print(failed, file=sys.stderr)
         return FAILED
     return OK

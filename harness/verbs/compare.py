@@ -64,6 +64,9 @@ def add_arguments(p) -> None:
     p.add_argument("--mc-n", type=int, help="--band montecarlo: device instances (default 200)")
     p.add_argument("--mc-workers", type=int, help="--band montecarlo: LocalCluster worker processes (default 2)")
     p.add_argument("--mc-scheduler", metavar="ADDRESS", help="--band montecarlo: an existing Dask scheduler instead")
+    p.add_argument("--mc-connect-timeout", type=float, metavar="SECONDS",
+                   help="--band montecarlo with --mc-scheduler: wait at most this long for each step of connecting "
+                        "and for a worker (default 10)")
 
 
 def _f(x, fmt="{:.4f}") -> str:
@@ -142,7 +145,8 @@ def render(c: cmp.Comparison) -> str:
 
 def run(args) -> int:
     mc = MonteCarloSettings()
-    for name, value in (("n", args.mc_n), ("workers", args.mc_workers), ("scheduler", args.mc_scheduler)):
+    for name, value in (("n", args.mc_n), ("workers", args.mc_workers), ("scheduler", args.mc_scheduler),
+                        ("connect_timeout", args.mc_connect_timeout)):
         if value is not None:  # None keeps the default
             setattr(mc, name, value)
     if args.band == "montecarlo":
@@ -154,11 +158,14 @@ def run(args) -> int:
     )
     for w in c.warnings:  # on stderr whatever the output format; also in --json's "warnings"
         print(f"warning: {w}", file=sys.stderr)
+    # --check: the JSON's "ok" and the exit code say the same thing
+    failed = "check failed: a measured mean lies outside the band" if args.check and c.all_in_band() is False else None
     if args.json:
-        print(json.dumps({"ok": True, **c.as_dict(), "all_in_band": c.all_in_band()}))
+        print(json.dumps({"ok": failed is None, **({"error": failed} if failed else {}), **c.as_dict(),
+                          "all_in_band": c.all_in_band()}))
     else:
         print(no_negative_zero(render(c)))
-    if args.check and c.all_in_band() is False:
-        print("check failed: a measured mean lies outside the band", file=sys.stderr)
+    if failed:
+        print(failed, file=sys.stderr)
         return FAILED
     return OK

@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from .. import dask_connect
 from .. import montecarlo as mc
 from .. import tolerances
 from ..errors import OK
@@ -40,6 +41,9 @@ def add_arguments(p) -> None:
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=2, help="worker processes of the LocalCluster (default 2)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--connect-timeout", type=float, default=dask_connect.DEFAULT_TIMEOUT, metavar="SECONDS",
+                   help=f"--scheduler: wait at most this long for each step of connecting and for a worker "
+                        f"(default {dask_connect.DEFAULT_TIMEOUT:g})")
     p.add_argument("--out", type=Path, required=True, help="directory for instances.csv, histogram.png, summary.json")
     p.add_argument("--gravity", default="Kyiv", help="gravity preset (default Kyiv)")
     p.add_argument("--orientation", default="z-up", help="named orientation (default z-up)")
@@ -91,10 +95,14 @@ def render(cam: mc.Campaign) -> str:
 
 
 def run(args) -> int:
+    timeout = dask_connect.check_timeout(args.connect_timeout)
+    scheduler = None
+    if args.scheduler is not None:
+        dask_connect.parse(args.scheduler)  # a malformed address fails before anything starts
+        scheduler = dask_connect.Target(args.scheduler, timeout)
     setup = setup_from_args(args)
     mc.make_out_dir(args.out)
-    cam = mc.campaign(setup, args.n, args.seed, workers=args.workers, scheduler=args.scheduler,
-                      progress=not args.no_progress)
+    cam = mc.campaign(setup, args.n, args.seed, workers=args.workers, scheduler=scheduler, progress=not args.no_progress)
     mc.write_outputs(cam, args.out)
     if args.json:
         print(json.dumps({"ok": True, **cam.as_dict()}))
