@@ -106,6 +106,21 @@ def harness(cwd: Path, *args: str) -> subprocess.CompletedProcess:
                           text=True, timeout=240)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def installed(tmp_path_factory) -> Path:
+    """The harness a process started outside the repository imports: the project installed into this
+    environment (build.py installs it, editable).  Not importable: the failure this file is about.
+    Importable from another checkout (several checkouts sharing one .venv): this one cannot be tested."""
+    p = subprocess.run([sys.executable, "-c", "import harness; print(harness.__file__)"], cwd=tmp_path_factory.mktemp("any"),
+                       env=_clean_env(), capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, f"the project is not installed in {sys.prefix} (python3 build.py build installs it): {p.stderr}"
+    where = Path(p.stdout.strip()).resolve().parent.parent
+    if where != ROOT.resolve():
+        pytest.skip(f"the harness installed in {sys.prefix} is {where}'s, not this checkout's ({ROOT}); "
+                    "run the suite from that checkout, or install this one")
+    return where
+
+
 @pytest.fixture(scope="module")
 def local(tmp_path_factory) -> tuple[str, dict]:
     """The campaign on the default LocalCluster: instances.csv and the JSON."""
