@@ -19,8 +19,10 @@ with 1, 2 or any number of workers, here or on a remote cluster.
 
 Parallelism: pythonfmu FMUs run Python under the GIL, so threads would not
 help: the default is a `dask.distributed.LocalCluster` of K single-threaded
-worker *processes*; `scheduler` connects to an existing cluster instead (its
-workers need this repository on their PYTHONPATH and the FMUs built).
+worker *processes*; `scheduler` connects to an existing cluster instead
+(`harness.dask_connect`; its workers need the project installed and the FMUs
+built, its scheduler only Dask: a task reaches it as `pickle.loads` of bytes,
+see `_Call`; docs/cluster.md).
 """
 from __future__ import annotations
 

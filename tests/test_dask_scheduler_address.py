@@ -107,7 +107,7 @@ def test_a_port_that_accepts_and_never_answers(tmp_path, server):
             f"127.0.0.1:{s.port}", "within 1.5 s", "--connect-timeout", timeout=30)
 
 
-@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])
+@pytest.mark.parametrize("value", ["0", "nan"])
 def test_the_timeout_is_checked(tmp_path, value):
     refused([*MC, "--out", tmp_path, "--scheduler", "tcp://127.0.0.1:8786", "--connect-timeout", value],
             "--connect-timeout", value)

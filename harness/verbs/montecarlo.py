@@ -18,8 +18,10 @@ examples:
   python -m harness montecarlo --preset ADXL335_typical --n 500 --seed 1 --out mc/
       500 instances on a LocalCluster of 2 worker processes (the default)
   python -m harness montecarlo --n 10000 --scheduler tcp://10.0.0.5:8786 --out mc/
-      on an existing Dask cluster (its workers need this repository on
-      PYTHONPATH and the FMUs built: `python build.py build`)
+      on an existing Dask cluster: `dask scheduler` anywhere Dask is installed,
+      then on each worker machine a checkout with `python3 build.py build`
+      (FMUs built, the project installed into its .venv) and
+      `.venv/bin/dask worker tcp://10.0.0.5:8786 --nthreads 1` (docs/cluster.md)
 
 Each instance draws its deviations from the tolerance table (harness/
 tolerances.py, docs/calibration.md): guaranteed min/max figures (ADXL335
