@@ -179,9 +179,31 @@ def client(workers: int = 2, scheduler: Union[None, str, dask_connect.Target] = 
     c = Client(cluster)
     try:
         yield c
+    except BaseException:  # Ctrl-C or a failed instance: the campaign's tasks are cancelled (run_tasks)
+        _let_workers_finish(c)
+        raise
     finally:
         c.close()
         cluster.close()
+
+
+SETTLE_S = 10.0  # s: how long a stopped campaign waits for the instances its workers are computing
+
+
+def _executing(dask_worker) -> int:
+    return dask_worker.state.executing_count
+
+
+def _let_workers_finish(c, within_s: float = SETTLE_S) -> None:
+    """Wait (bounded) until no worker computes a cancelled instance: a cancelled task runs on to its end
+    in its worker's thread, and a worker closed meanwhile logs a traceback (its heartbeat to the
+    closed scheduler fails) on the command's stderr."""
+    deadline = time.monotonic() + within_s
+    try:
+        while time.monotonic() < deadline and any(c.run(_executing).values()):
+            time.sleep(0.1)
+    except Exception:  # the cluster is going down anyway: close it as it is
+        pass
 
 
 class _Call:
