@@ -232,12 +232,13 @@ def build_all() -> None:
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
     # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP,
-    # the FMI 3.0 FMUs
-    from tools.build_steps import fmi3, native, ssp
+    # the FMI 3.0 FMUs, the firmware for the UNO and the virtual UNO that runs it
+    from tools.build_steps import firmware, fmi3, native, ssp
 
     ssp.build(BUILD)
     native.build(BUILD / "native")
     fmi3.build(BUILD / "fmi3")  # the same models as FMI 3.0 FMUs
+    firmware.build(BUILD / "firmware")
 
 
 # -- verbs -------------------------------------------------------------------------
