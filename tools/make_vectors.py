@@ -37,7 +37,7 @@ if str(ROOT) not in sys.path:
 
 from fmu_src.accelerometer.definition import ACCELEROMETER  # noqa: E402
 from fmu_src.adc.definition import ADC  # noqa: E402
-from fmu_src.common.variables import G_N, ModelDef  # noqa: E402
+from fmu_src.common.variables import AXES, G_N, ModelDef  # noqa: E402
 from fmu_src.gravity.definition import GRAVITY  # noqa: E402
 
 VECTORS = ROOT / "tests" / "vectors"
@@ -282,6 +282,8 @@ def accelerometer_vectors() -> list[Vector]:
     vecs.append(_accel("two_channels", "channels = 2 (z absent: outputs 0, draws nothing), seed 7",
                        {"channels": 2, "seed": 7}, two, 100, 0.001))
 
+    vecs += drift_vectors()
+
     for name, values in accelerometer_presets().items():
         vs = values.get("supply_voltage", 3.0)
 
@@ -290,6 +292,42 @@ def accelerometer_vectors() -> list[Vector]:
 
         vecs.append(_accel(f"preset_{name}", f"the {name} preset at rest, z up, with a 30 Hz 0.2 g shake along x",
                            dict(values), shaken, 150, 0.001, preset=name))
+    return vecs
+
+
+def drift_vectors() -> list[Vector]:
+    """Eq. 10's drift terms, each alone and together, with the draw order of MODEL.md."""
+    g = G_KYIV
+    vecs = []
+
+    def rest(k, t):
+        return (0.0, 0.0, g, 25.0, 3.0, False)
+
+    vecs.append(_accel("drift_turn_on", "turn-on biases on x (50 mg) and z (100 mg), none on y (draws nothing), seed 21",
+                       {"seed": 21, "turn_on_bias_x": 0.05, "turn_on_bias_z": 0.1}, rest, 100, 0.001))
+    rng = random.Random(13)
+    hs = [rng.choice([1e-5, 0.001, 0.001, 0.004, 0.02, 0.3]) for _ in range(300)]
+    vecs.append(_accel("drift_gauss_markov", "Gauss-Markov drift on x (10 mg, T = 0.05 s) and y (20 mg, T = 2 s), none on z; "
+                       "step sizes from 10 us to 0.3 s", {"seed": 5, "bias_drift_x": 0.01, "bias_drift_time_x": 0.05,
+                                                          "bias_drift_y": 0.02, "bias_drift_time_y": 2.0}, rest, 300, hs))
+    vecs.append(_accel("drift_random_walk", "bias random walk on y (10 mg/sqrt(s)) and z (3 mg/sqrt(s)), none on x, 10 ms steps",
+                       {"seed": 8, "random_walk_y": 0.01, "random_walk_z": 0.003}, rest, 300, 0.01))
+    every = {f"{term}_{a}": value * (1 + n) for n, a in enumerate(AXES)
+             for term, value in (("turn_on_bias", 0.02), ("bias_drift", 0.004), ("random_walk", 0.002))}
+    every.update(bias_drift_time_x=0.5, bias_drift_time_y=5.0, bias_drift_time_z=50.0)
+
+    def retuned(k, t):
+        return (0.5 * G_N * math.sin(9.0 * t), -0.2 * G_N, g, 25.0, 3.0 + 0.3 * (k >= 150), False,
+                0.004 if k < 100 else 0.0 if k < 200 else 0.03, 0.006 if k < 120 else 0.02, not 160 <= k < 180)
+
+    vecs.append(_accel("drift_all", "every drift term on every axis of an imperfect device; bias_drift_x to 0 at 100 and "
+                       "back at 200, random_walk_z retuned at 120, noise off 160-180, supply 3.3 V from 150",
+                       {**IMPERFECT, **every, "seed": 17}, retuned, 300, [0.002] * 250 + [0.05] * 50,
+                       extra=("bias_drift_x", "random_walk_z", "noise_enabled")))
+    vecs.append(_accel("drift_two_channels", "channels = 2: drift terms on the absent z axis draw nothing; x and y drift, seed 3",
+                       {"channels": 2, "seed": 3, "turn_on_bias_y": 0.03, "bias_drift_x": 0.01, "bias_drift_time_x": 0.1,
+                        "random_walk_y": 0.005, "turn_on_bias_z": 0.5, "bias_drift_z": 0.5, "random_walk_z": 0.5},
+                       rest, 150, 0.002))
     return vecs
 
 

@@ -51,6 +51,15 @@ def _variables() -> tuple[Var, ...]:
     v.append(Var("channels", "parameter", "Sensing axes present (1: x only, 2: x and y, 3: all); absent axes output 0", type="Integer", start=3, min=1, max=3, tunable=False))
     v.append(Var("noise_enabled", "parameter", "Noise on", type="Boolean", start=True))
     v.append(Var("seed", "parameter", "Seed of the noise generator (xoshiro256** via splitmix64)", type="Integer", start=1, min=0, max=2147483647, tunable=False))
+    # drift beyond white noise (MODEL.md eq. 10); 0 draws nothing, so the defaults change no output
+    for a in AXES:
+        v.append(Var(f"turn_on_bias_{a}", "parameter", f"Turn-on bias of the {a} axis: rms of a bias drawn once per initialisation (bias repeatability)", unit="g", start=0.0, min=0.0, max=100.0))
+    for a in AXES:
+        v.append(Var(f"bias_drift_{a}", "parameter", f"Bias drift of the {a} axis: stationary rms of a first-order Gauss-Markov process", unit="g", start=0.0, min=0.0, max=100.0))
+    for a in AXES:
+        v.append(Var(f"bias_drift_time_{a}", "parameter", f"Correlation time of the {a} axis's Gauss-Markov bias drift", unit="s", start=100.0, min=1e-6, max=1e9))
+    for a in AXES:
+        v.append(Var(f"random_walk_{a}", "parameter", f"Bias random walk of the {a} axis (Kalibr's accelerometer_random_walk, in g)", unit="g/sqrt(s)", start=0.0, min=0.0, max=10.0))
     return tuple(v)
 
 
@@ -60,7 +69,8 @@ ACCELEROMETER = ModelDef(
         "MEMS accelerometer (ADXL335 by default; ADXL1001/1002 by parameters): "
         "three-axis model of Gurynenko (2023) eq. 3 with misalignment and cross-axis "
         "coupling, nonlinearity, offset, temperature coefficients, self-test, ratiometric "
-        "supply, single-pole output filter, Ornstein-Uhlenbeck noise and output clipping."
+        "supply, single-pole output filter, Ornstein-Uhlenbeck noise, turn-on bias, Gauss-Markov "
+        "bias drift, bias random walk and output clipping."
     ),
     variables=_variables(),
     stop_time=300.0,

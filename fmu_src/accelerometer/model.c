@@ -1,4 +1,4 @@
-/* model.c: the Accelerometer's equations (MODEL.md, eqs. 1-9) in C.
+/* model.c: the Accelerometer's equations (MODEL.md, eqs. 1-10) in C.
  *
  * A line-by-line twin of fmu_src/accelerometer/model.py, which is the readable
  * reference: every expression is evaluated with the same operands in the same
@@ -22,23 +22,29 @@ static const double G_N = 9.80665;                       /* variables.G_N */
 static const double HALF_PI = 3.141592653589793 / 2.0;   /* math.pi / 2.0 */
 static const double TWO_PI = 2.0 * 3.141592653589793;    /* 2.0 * math.pi */
 
-/* One present sensing axis: model.py's per-axis tuple, plus its decay factors. */
+/* One present sensing axis: model.py's Axis, field for field. */
 typedef struct {
     int i, j, k;  /* this axis and the two others, ascending */
     double cj, ck; /* misalignment + cross-axis towards j and k */
     double nl;     /* nonlinearity / full_scale */
-    double bias, tcb, stg, sens, tcs;
+    double bias, tc_bias, self_test, sens, tc_sens;
     double sigma; /* stationary noise rms at Vs_ref */
     double tau;   /* filter time constant */
-    double e, q;  /* exp(-h/tau), sqrt(-expm1(-2h/tau)) = sqrt(1 - exp(-2h/tau)) for the step size h below */
+    double turn_on_bias, drift, drift_time, random_walk; /* eq. 10: rms of b0, rms of m, T, K */
+    /* for the step size h below: e = exp(-h/tau), q = sqrt(-expm1(-2h/tau)) = sqrt(1 - exp(-2h/tau)),
+     * drift_e = exp(-h/T), drift_q = drift sqrt(-expm1(-2h/T)), walk_q = random_walk sqrt(h) */
+    double e, q, drift_e, drift_q, walk_q;
 } Axis;
 
 struct Model {
-    double s[3], n[3]; /* filter and noise states */
+    double s[3], n[3];        /* filter and noise states */
+    double b0[3], m[3], r[3]; /* eq. 10: turn-on bias, Gauss-Markov drift, random walk */
+    double d[3];              /* eq. 8: the drift b0 + m + r */
     AdxlRng rng;
     double h; /* step size the decay factors were computed for (-1: none) */
     int channels;
     int noise_on;
+    int drifting, walking; /* some axis has a Gauss-Markov drift, a random walk (and noise is on) */
     double vs_ref, sens_nominal, swing_low, swing_margin;
     Axis axes[3];
 };
@@ -55,6 +61,10 @@ static const int SENS[3] = {VR_sensitivity_x, VR_sensitivity_y, VR_sensitivity_z
 static const int TC_SENS[3] = {VR_tc_sensitivity_x, VR_tc_sensitivity_y, VR_tc_sensitivity_z};
 static const int NOISE[3] = {VR_noise_density_x, VR_noise_density_y, VR_noise_density_z};
 static const int BW[3] = {VR_bandwidth_x, VR_bandwidth_y, VR_bandwidth_z};
+static const int TURN_ON[3] = {VR_turn_on_bias_x, VR_turn_on_bias_y, VR_turn_on_bias_z};
+static const int DRIFT[3] = {VR_bias_drift_x, VR_bias_drift_y, VR_bias_drift_z};
+static const int DRIFT_TIME[3] = {VR_bias_drift_time_x, VR_bias_drift_time_y, VR_bias_drift_time_z};
+static const int WALK[3] = {VR_random_walk_x, VR_random_walk_y, VR_random_walk_z};
 static const int MIS[3][3] = {{-1, VR_misalignment_xy, VR_misalignment_xz},
                               {VR_misalignment_yx, -1, VR_misalignment_yz},
                               {VR_misalignment_zx, VR_misalignment_zy, -1}};
@@ -76,6 +86,7 @@ void model_configure(Model *m, const double *p)
     m->swing_margin = p[VR_swing_high_margin];
     m->noise_on = p[VR_noise_enabled] != 0.0;
     const double fs = p[VR_full_scale];
+    m->drifting = m->walking = 0;
     for (int i = 0; i < m->channels; i++) {
         Axis *a = &m->axes[i];
         const int j = i == 0 ? 1 : 0, k = i == 2 ? 1 : 2; /* the two other axes, ascending */
@@ -87,12 +98,19 @@ void model_configure(Model *m, const double *p)
         a->ck = p[MIS[i][k]] + p[CROSS[i][k]];
         a->nl = p[NONLIN[i]] / fs;
         a->bias = p[BIAS[i]];
-        a->tcb = p[TC_BIAS[i]];
-        a->stg = p[SELF_TEST[i]];
+        a->tc_bias = p[TC_BIAS[i]];
+        a->self_test = p[SELF_TEST[i]];
         a->sens = p[SENS[i]];
-        a->tcs = p[TC_SENS[i]];
+        a->tc_sens = p[TC_SENS[i]];
         a->sigma = p[NOISE[i]] * sqrt(HALF_PI * bw); /* sigma at Vs_ref */
         a->tau = 1.0 / (TWO_PI * bw);
+        a->turn_on_bias = p[TURN_ON[i]];
+        a->drift = p[DRIFT[i]];
+        a->drift_time = p[DRIFT_TIME[i]];
+        a->random_walk = p[WALK[i]];
+        /* noise_enabled = false: no random term at all, so no drift either */
+        m->drifting |= m->noise_on && a->drift > 0.0;
+        m->walking |= m->noise_on && a->random_walk > 0.0;
     }
     m->h = -1.0;
 }
@@ -110,9 +128,9 @@ static void filter_inputs(const Model *m, const double *v, double xs[3])
         const Axis *a = &m->axes[c];
         double w = u[a->i] + a->cj * u[a->j] + a->ck * u[a->k];
         w = w + a->nl * w * w;
-        double x = w + a->bias + a->tcb * dT;
+        double x = w + a->bias + a->tc_bias * dT;
         if (st)
-            x = x + a->stg * r * r;
+            x = x + a->self_test * r * r;
         xs[c] = x;
     }
 }
@@ -135,8 +153,8 @@ void model_outputs(Model *m, double t, double *v)
     for (int c = 0; c < m->channels; c++) {
         const Axis *a = &m->axes[c];
         const int i = a->i;
-        const double S = a->sens * r * (1.0 + a->tcs * dT);
-        double out = half + S * (m->s[i] + m->n[i]);
+        const double S = a->sens * r * (1.0 + a->tc_sens * dT);
+        double out = half + S * (m->s[i] + m->n[i] + m->d[i]);
         if (out < lo)
             out = lo;
         if (out > hi)
@@ -167,32 +185,59 @@ int model_check_inputs(const Model *m, const double *v, char *why, size_t n)
     return 0;
 }
 
-/* Filter settled on the start inputs, noise drawn from its stationary law. */
+/* Eq. 8's d = b0 + m + r of every present axis. */
+static void sum_drift(Model *m)
+{
+    for (int c = 0; c < m->channels; c++) {
+        const int i = m->axes[c].i;
+        m->d[i] = m->b0[i] + m->m[i] + m->r[i];
+    }
+}
+
+/* Filter settled on the start inputs; noise and drift from their stationary laws.
+ * Draws (MODEL.md, "Random numbers"): the noise normals (x, y, z), then the
+ * turn-on biases of the axes that have one, then the Gauss-Markov drifts. */
 void model_initialize(Model *m, double t, double *v)
 {
     double xs[3];
     const double Vs = v[VR_supply_voltage];
     filter_inputs(m, v, xs);
     for (int i = 0; i < 3; i++)
-        m->s[i] = m->n[i] = 0.0;
+        m->s[i] = m->n[i] = m->b0[i] = m->m[i] = m->r[i] = m->d[i] = 0.0;
     for (int c = 0; c < m->channels; c++) {
         const Axis *a = &m->axes[c];
         m->s[a->i] = xs[c];
         if (m->noise_on)
             m->n[a->i] = a->sigma * (m->vs_ref / Vs) * adxl_rng_normal(&m->rng);
     }
+    if (m->noise_on)
+        for (int c = 0; c < m->channels; c++) {
+            const Axis *a = &m->axes[c];
+            if (a->turn_on_bias > 0.0)
+                m->b0[a->i] = a->turn_on_bias * adxl_rng_normal(&m->rng);
+        }
+    if (m->drifting)
+        for (int c = 0; c < m->channels; c++) {
+            const Axis *a = &m->axes[c];
+            if (a->drift > 0.0)
+                m->m[a->i] = a->drift * adxl_rng_normal(&m->rng);
+        }
+    sum_drift(m);
     model_outputs(m, t, v);
 }
 
-/* Eqs. 1-9 over one communication step of length h (inputs held). */
+/* Eqs. 1-10 over one communication step of length h (inputs held). */
 void model_step(Model *m, double t, double h, double *v)
 {
     double xs[3];
     if (h != m->h) {
-        for (int c = 0; c < m->channels; c++) {
+        for (int c = 0; c < m->channels; c++) { /* model.py's Axis.set_step */
             Axis *a = &m->axes[c];
             a->e = exp(-h / a->tau);
-            a->q = sqrt(-expm1(-2.0 * h / a->tau)); /* model.py: no cancellation for tiny h */
+            a->q = sqrt(-expm1(-2.0 * h / a->tau)); /* no cancellation for tiny h */
+            a->drift_e = exp(-h / a->drift_time);
+            a->drift_q = a->drift * sqrt(-expm1(-2.0 * h / a->drift_time));
+            a->walk_q = a->random_walk * sqrt(h);
         }
         m->h = h;
     }
@@ -204,6 +249,19 @@ void model_step(Model *m, double t, double h, double *v)
         m->s[i] = xs[c] + (m->s[i] - xs[c]) * a->e;
         if (m->noise_on)
             m->n[i] = m->n[i] * a->e + a->sigma * vr * a->q * adxl_rng_normal(&m->rng);
+    }
+    if (m->drifting || m->walking) {
+        for (int c = 0; m->drifting && c < m->channels; c++) {
+            const Axis *a = &m->axes[c];
+            if (a->drift > 0.0)
+                m->m[a->i] = m->m[a->i] * a->drift_e + a->drift_q * adxl_rng_normal(&m->rng);
+        }
+        for (int c = 0; m->walking && c < m->channels; c++) {
+            const Axis *a = &m->axes[c];
+            if (a->random_walk > 0.0)
+                m->r[a->i] = m->r[a->i] + a->walk_q * adxl_rng_normal(&m->rng);
+        }
+        sum_drift(m);
     }
     model_outputs(m, t + h, v);
 }

@@ -1,9 +1,13 @@
-"""The Accelerometer's equations (MODEL.md, eqs. 1-9), in plain Python floats.
+"""The Accelerometer's equations (MODEL.md, eqs. 1-10), in plain Python floats.
 
 No FMI here: `configure` takes the parameter values by name, `initialize` and
 `step` take the inputs in the definition's order and return the outputs in
 the definition's order.  The native model.c evaluates the same expressions in
 the same order, so the two agree to the last bit; keep them in step.
+
+Names: `ax`, `ay`, `az` are always the inputs (specific force, m/s^2); one
+sensing axis's parameters are an `Axis`, and `i` is its index (0, 1, 2 for
+x, y, z) into the per-axis state lists.
 """
 from __future__ import annotations
 
@@ -11,69 +15,102 @@ import math
 from typing import Optional
 
 from ..common.rng import Generator
-from ..common.variables import G_N
-from .definition import AXES
+from ..common.variables import AXES, G_N
 
 _HALF_PI = math.pi / 2.0
 _TWO_PI = 2.0 * math.pi
 
 
+class Axis:
+    """One present sensing axis: its parameters, as the equations use them, and its decay factors."""
+
+    __slots__ = (
+        "i", "j", "k", "cj", "ck", "nl", "bias", "tc_bias", "self_test", "sens", "tc_sens", "sigma", "tau",
+        "turn_on_bias", "drift", "drift_time", "random_walk",
+        "e", "q", "drift_e", "drift_q", "walk_q",
+    )
+
+    def __init__(self, p: dict, i: int) -> None:
+        a = AXES[i]
+        j, k = [m for m in range(3) if m != i]  # the two other axes, ascending
+        bw = p[f"bandwidth_{a}"]
+        self.i, self.j, self.k = i, j, k
+        self.cj = p[f"misalignment_{a}{AXES[j]}"] + p[f"cross_axis_{a}{AXES[j]}"]  # eq. 2's coupling towards j
+        self.ck = p[f"misalignment_{a}{AXES[k]}"] + p[f"cross_axis_{a}{AXES[k]}"]  # ... and towards k
+        self.nl = p[f"nonlinearity_{a}"] / p["full_scale"]
+        self.bias = p[f"bias_{a}"]
+        self.tc_bias = p[f"tc_bias_{a}"]
+        self.self_test = p[f"self_test_{a}"]
+        self.sens = p[f"sensitivity_{a}"]
+        self.tc_sens = p[f"tc_sensitivity_{a}"]
+        self.sigma = p[f"noise_density_{a}"] * math.sqrt(_HALF_PI * bw)  # stationary noise rms at Vs_ref
+        self.tau = 1.0 / (_TWO_PI * bw)  # output filter time constant
+        self.turn_on_bias = p[f"turn_on_bias_{a}"]  # eq. 10: rms of b0
+        self.drift = p[f"bias_drift_{a}"]  # eq. 10: stationary rms of m
+        self.drift_time = p[f"bias_drift_time_{a}"]  # eq. 10: T
+        self.random_walk = p[f"random_walk_{a}"]  # eq. 10: K
+        self.e = self.q = self.drift_e = self.drift_q = self.walk_q = 0.0
+
+    def set_step(self, h: float) -> None:
+        """The decay factors and gains of a step of length h.
+
+        sqrt(1 - exp(-2h/T)) as sqrt(-expm1(-2h/T)): the same number, without the
+        cancellation that freezes the process for tiny h (1 - exp(-1e-300) is 0).
+        """
+        self.e = math.exp(-h / self.tau)
+        self.q = math.sqrt(-math.expm1(-2.0 * h / self.tau))
+        self.drift_e = math.exp(-h / self.drift_time)
+        self.drift_q = self.drift * math.sqrt(-math.expm1(-2.0 * h / self.drift_time))
+        self.walk_q = self.random_walk * math.sqrt(h)
+
+
 class AccelerometerModel:
-    """State: the filter states s_i, the noise states n_i and the generator."""
+    """State, per axis index i: filter s[i], noise n[i], drift b0[i] + m[i] + r[i]; and the generator."""
 
     def __init__(self) -> None:
-        self.s = [0.0, 0.0, 0.0]
-        self.n = [0.0, 0.0, 0.0]
+        self.s = [0.0, 0.0, 0.0]  # eq. 5: output filter
+        self.n = [0.0, 0.0, 0.0]  # eq. 6: Ornstein-Uhlenbeck noise
+        self.b0 = [0.0, 0.0, 0.0]  # eq. 10: turn-on bias, drawn at initialisation
+        self.m = [0.0, 0.0, 0.0]  # eq. 10: Gauss-Markov bias drift
+        self.r = [0.0, 0.0, 0.0]  # eq. 10: bias random walk
+        self.d = [0.0, 0.0, 0.0]  # eq. 8: the drift b0 + m + r
         self.rng: Optional[Generator] = None
-        self._h = -1.0  # step size the decay factors below were computed for
-        self._decay: list[tuple[float, float]] = []
+        self.axes: list[Axis] = []
+        self.drifting: list[Axis] = []  # axes with a Gauss-Markov drift, in x, y, z order
+        self.walking: list[Axis] = []  # axes with a random walk, in x, y, z order
+        self._h = -1.0  # step size the axes' decay factors were computed for
 
     # -- parameters ---------------------------------------------------------
     def configure(self, p: dict) -> None:
-        """Copy the parameters into per-axis tuples (done when they change)."""
+        """Copy the parameters into one Axis per present axis (done when they change)."""
         self.channels = int(p["channels"])
         self.vs_ref = p["supply_reference"]
         self.sens_nominal = p["sensitivity_nominal"]
         self.swing_low = p["swing_low"]
         self.swing_margin = p["swing_high_margin"]
         self.noise_on = bool(p["noise_enabled"])
-        fs = p["full_scale"]
-        axes = []
-        for i in range(self.channels):
-            a = AXES[i]
-            j, k = [m for m in range(3) if m != i]  # the two other axes, ascending
-            cj = p[f"misalignment_{a}{AXES[j]}"] + p[f"cross_axis_{a}{AXES[j]}"]
-            ck = p[f"misalignment_{a}{AXES[k]}"] + p[f"cross_axis_{a}{AXES[k]}"]
-            bw = p[f"bandwidth_{a}"]
-            axes.append(
-                (
-                    i, j, k, cj, ck,
-                    p[f"nonlinearity_{a}"] / fs,
-                    p[f"bias_{a}"], p[f"tc_bias_{a}"], p[f"self_test_{a}"],
-                    p[f"sensitivity_{a}"], p[f"tc_sensitivity_{a}"],
-                    p[f"noise_density_{a}"] * math.sqrt(_HALF_PI * bw),  # sigma at Vs_ref
-                    1.0 / (_TWO_PI * bw),  # tau
-                )
-            )
-        self.axes = axes
+        self.axes = [Axis(p, i) for i in range(self.channels)]
+        on = self.noise_on  # noise_enabled = false: no random term at all, so no drift either
+        self.drifting = [axis for axis in self.axes if on and axis.drift > 0.0]
+        self.walking = [axis for axis in self.axes if on and axis.random_walk > 0.0]
         self._h = -1.0
 
     def seed(self, seed: int) -> None:
         self.rng = Generator(seed)
 
     # -- equations ----------------------------------------------------------
-    def _inputs(self, ax, ay, az, T, Vs, st) -> list[float]:
-        """Eqs. 1-4: the filter input x_i of every present axis."""
+    def _filter_inputs(self, ax, ay, az, T, Vs, st) -> list[float]:
+        """Eqs. 1-4: the filter input x of every present axis, in the order of self.axes."""
         u = (ax / G_N, ay / G_N, az / G_N)
         dT = T - 25.0
         r = Vs / self.vs_ref
         xs = []
-        for i, j, k, cj, ck, nl, bias, tcb, stg, _s, _t, _n, _tau in self.axes:
-            w = u[i] + cj * u[j] + ck * u[k]
-            w = w + nl * w * w
-            x = w + bias + tcb * dT
+        for axis in self.axes:
+            w = u[axis.i] + axis.cj * u[axis.j] + axis.ck * u[axis.k]
+            w = w + axis.nl * w * w
+            x = w + axis.bias + axis.tc_bias * dT
             if st:
-                x = x + stg * r * r
+                x = x + axis.self_test * r * r
             xs.append(x)
         return xs
 
@@ -86,11 +123,11 @@ class AccelerometerModel:
         hi = Vs - self.swing_margin
         scale = self.sens_nominal * Vs / self.vs_ref
         dT = T - 25.0
-        s, n = self.s, self.n
-        for ax in self.axes:
-            i = ax[0]
-            S = ax[9] * r * (1.0 + ax[10] * dT)
-            v = half + S * (s[i] + n[i])
+        s, n, d = self.s, self.n, self.d
+        for axis in self.axes:
+            i = axis.i
+            S = axis.sens * r * (1.0 + axis.tc_sens * dT)
+            v = half + S * (s[i] + n[i] + d[i])
             if v < lo:
                 v = lo
             if v > hi:
@@ -98,6 +135,13 @@ class AccelerometerModel:
             out[i] = (v - half) / scale
             out[3 + i] = v
         return tuple(out)
+
+    def _sum_drift(self) -> None:
+        """Eq. 8's d = b0 + m + r of every present axis."""
+        b0, m, r, d = self.b0, self.m, self.r, self.d
+        for axis in self.axes:
+            i = axis.i
+            d[i] = b0[i] + m[i] + r[i]
 
     @staticmethod
     def inputs_ok(ax, ay, az, T, Vs, st) -> bool:
@@ -118,50 +162,81 @@ class AccelerometerModel:
         return None
 
     def initialize(self, t, ax, ay, az, T, Vs, st) -> tuple:
-        """Filter settled on the start inputs, noise drawn from its stationary law."""
-        xs = self._inputs(ax, ay, az, T, Vs, st)
+        """Filter settled on the start inputs; noise and drift from their stationary laws.
+
+        Draws (MODEL.md, "Random numbers"): the noise normals (x, y, z), then the
+        turn-on biases of the axes that have one, then the Gauss-Markov drifts.
+        """
+        xs = self._filter_inputs(ax, ay, az, T, Vs, st)
         self.s = [0.0, 0.0, 0.0]
         self.n = [0.0, 0.0, 0.0]
-        noise = self.noise_on
+        self.b0 = [0.0, 0.0, 0.0]
+        self.m = [0.0, 0.0, 0.0]
+        self.r = [0.0, 0.0, 0.0]
+        self.d = [0.0, 0.0, 0.0]
         g = self.rng
-        for ax_, x in zip(self.axes, xs):
-            i = ax_[0]
+        for axis, x in zip(self.axes, xs):
+            i = axis.i
             self.s[i] = x
-            if noise:
-                self.n[i] = ax_[11] * (self.vs_ref / Vs) * g.normal()
+            if self.noise_on:
+                self.n[i] = axis.sigma * (self.vs_ref / Vs) * g.normal()
+        if self.noise_on:
+            for axis in self.axes:
+                if axis.turn_on_bias > 0.0:
+                    self.b0[axis.i] = axis.turn_on_bias * g.normal()
+        for axis in self.drifting:
+            self.m[axis.i] = axis.drift * g.normal()
+        self._sum_drift()
         return self._outputs(T, Vs)
 
     def step(self, t, h, ax, ay, az, T, Vs, st) -> tuple:
-        """Eqs. 1-9 over one communication step of length h (inputs held)."""
+        """Eqs. 1-10 over one communication step of length h (inputs held)."""
         if h != self._h:
-            # sqrt(1 - exp(-2h/tau)) as sqrt(-expm1(-2h/tau)): the same number, without the
-            # cancellation that freezes the noise for tiny h (1 - exp(-1e-300) is 0)
-            self._decay = [
-                (math.exp(-h / a[12]), math.sqrt(-math.expm1(-2.0 * h / a[12]))) for a in self.axes
-            ]
+            for axis in self.axes:
+                axis.set_step(h)
             self._h = h
-        xs = self._inputs(ax, ay, az, T, Vs, st)
+        xs = self._filter_inputs(ax, ay, az, T, Vs, st)
         s, n = self.s, self.n
-        noise = self.noise_on
         g = self.rng
         vr = self.vs_ref / Vs
-        for a, x, (e, q) in zip(self.axes, xs, self._decay):
-            i = a[0]
-            s[i] = x + (s[i] - x) * e
+        noise = self.noise_on
+        for axis, x in zip(self.axes, xs):
+            i = axis.i
+            s[i] = x + (s[i] - x) * axis.e
             if noise:
-                n[i] = n[i] * e + a[11] * vr * q * g.normal()
+                n[i] = n[i] * axis.e + axis.sigma * vr * axis.q * g.normal()
+        if self.drifting or self.walking:
+            m, r = self.m, self.r
+            for axis in self.drifting:
+                i = axis.i
+                m[i] = m[i] * axis.drift_e + axis.drift_q * g.normal()
+            for axis in self.walking:
+                i = axis.i
+                r[i] = r[i] + axis.walk_q * g.normal()
+            self._sum_drift()
         return self._outputs(T, Vs)
 
     # -- state --------------------------------------------------------------
-    def get_state(self) -> list:
-        return [list(self.s), list(self.n), self.rng.get_state() if self.rng else None]
+    def get_state(self) -> dict:
+        return {
+            "s": list(self.s), "n": list(self.n), "b0": list(self.b0), "m": list(self.m), "r": list(self.r),
+            "rng": self.rng.get_state() if self.rng else None,
+        }
 
-    def set_state(self, state) -> None:
-        s, n, g = state
-        self.s = [float(x) for x in s]
-        self.n = [float(x) for x in n]
+    def set_state(self, state: dict) -> None:
+        def three(key: str) -> list[float]:
+            values = [float(x) for x in state[key]]
+            if len(values) != 3:
+                raise ValueError(f"{key} holds {len(values)} values, not 3")
+            return values
+
+        self.s, self.n = three("s"), three("n")
+        self.b0, self.m, self.r = three("b0"), three("m"), three("r")
+        g = state["rng"]
         if g is not None:
             if self.rng is None:
                 self.rng = Generator(0)
             self.rng.set_state(g)
+        self.d = [0.0, 0.0, 0.0]
+        self._sum_drift()
         self._h = -1.0

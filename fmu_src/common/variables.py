@@ -18,7 +18,7 @@ G_N = 9.80665  # standard gravity, m/s^2: the "g" of every datasheet
 AXES = ("x", "y", "z")  # the sensor axes, in the order of every per-axis list
 
 # FMI 2.0 unit definitions: name -> (BaseUnit exponents, factor, offset).
-# A unit whose dimension has fractional exponents (g/sqrt(Hz)) cannot be written
+# A unit whose dimension has fractional exponents (g/sqrt(Hz), g/sqrt(s)) cannot be written
 # with FMI 2.0's integer exponents, so it is declared without a BaseUnit.
 UNITS: dict[str, Optional[tuple[dict[str, int], float, float]]] = {
     "m/s2": ({"m": 1, "s": -2}, 1.0, 0.0),
@@ -33,6 +33,8 @@ UNITS: dict[str, Optional[tuple[dict[str, int], float, float]]] = {
     "g/K": ({"m": 1, "s": -2, "K": -1}, G_N, 0.0),
     "g/sqrt(Hz)": None,
     "m": ({"m": 1}, 1.0, 0.0),
+    "s": ({"s": 1}, 1.0, 0.0),
+    "g/sqrt(s)": None,
     "1/s2": ({"s": -2}, 1.0, 0.0),
     "1": ({}, 1.0, 0.0),
     "LSB": None,
