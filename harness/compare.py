@@ -19,7 +19,7 @@ import numpy as np
 
 from fmu_src.common.variables import AXES
 
-from . import eq4, logfile, scenario
+from . import allan, eq4, logfile, scenario
 from .bands import Band, BandContext, band_margin, open_band
 from .errors import UserError
 from .log_settings import ADC_BITS, DEFAULT_PRESET, LOG_METADATA, SUPPLY, VREF, Sources, device_preset, metadata_line, metadata_number
@@ -96,6 +96,7 @@ class GroupResult:
     g_local: float
     supply: Optional[SupplyEstimate]
     band: Optional[Band]
+    white_noise: Optional[dict] = None  # axis -> the log's white noise beside the datasheet's (allan.white_noise)
 
 
 @dataclass
@@ -320,4 +321,7 @@ def _compare_group(rows, name, source, s: Scenario, st: Settings, values: dict, 
         magnitude_g_paper=eq4.magnitude([r.g_paper_mean for r in results]),
         magnitude_g_atmega=eq4.magnitude([r.g_atmega_mean for r in results]),
         g_local=model.g_local, supply=supply_est, band=band,
+        white_noise=allan.white_noise(np.array([r.t_s for r in rows]),
+                                      {a: np.array([getattr(r, a) for r in rows]) for a in axes},
+                                      st.vref, st.adc_bits, st.supply, values),
     )

@@ -7,18 +7,14 @@ with fixed seeds; the known values are the FMU's parameters.  Tolerances are the
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from accel_helpers import run
+from harness import allan
 from harness.fmu import Instance
 from native_helpers import native
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "staging"))
-import allan  # noqa: E402
 
 A_OUT = ["ax_out", "ay_out", "az_out"]
 BW = 50.0  # the ADXL335's default bandwidth (0.1 uF)

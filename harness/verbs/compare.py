@@ -120,6 +120,10 @@ def render(c: cmp.Comparison) -> str:
         else:
             out.append(f"band: {g.band.description}; a mean is in the band within {BAND_SEMS:g} standard errors "
                        f"of the mean + {BAND_QUANTISATION:g} count (the margin)")
+        if g.white_noise:
+            out.append("white noise (Allan deviation of the rows, corrected for sampling; `allan` for the rest): " + "; ".join(
+                f"{a} {w['noise_density'] * 1e6:.4g} ug/sqrt(Hz) (datasheet {w['datasheet_density'] * 1e6:.4g})"
+                if w["noise_density"] is not None else f"{a} not resolved" for a, w in g.white_noise.items()))
         se = g.supply
         if se is not None:
             if se.value is None:

@@ -30,7 +30,8 @@ def figure(rec, results, path: Path) -> Path:
             ax.loglog(c.tau, f.drift * np.sqrt(allan.gauss_markov_column(c.m, rec.rate, f.drift_time)), "-.", color="0.3",
                       lw=1, label=f"Gauss-Markov {f.drift * 1e6:.3g} ug, T = {f.drift_time:.3g} s")
         if f.flicker > 0.0:
-            ax.axhline(allan.FLICKER * f.flicker, color="0.5", lw=0.8, ls="-.", label=f"floor 0.664 B, B = {f.flicker * 1e6:.3g} ug")
+            ax.axhline(allan.FLICKER * f.flicker, color="0.5", lw=0.8, ls="-.",
+                       label=f"floor 0.664 B, B = {f.flicker * 1e6:.3g} ug")
         ds = r.datasheet_density * math.sqrt(allan.sampling_correction(r.bandwidth, rec.rate))
         ax.loglog(c.tau, ds * np.sqrt(allan.white_column(c.m, rec.rate, r.bandwidth)), "-", color="tab:orange", lw=1,
                   label=f"datasheet {r.datasheet_density * 1e6:.3g} ug/sqrt(Hz) (as sampled)")

@@ -42,6 +42,7 @@ TAUS_PER_DECADE = 12
 MAX_M_FRACTION = 0.25  # the longest tau: a quarter of the record (the interval is wide there already)
 CONFIDENCE = 0.6826894921370859  # 1 sigma
 TURN = 0.15  # a local slope below -0.15 after a drift's peak counts as its fall
+FLAT = 0.25  # the minimum is a floor where the local slope lies within +-0.25
 TURN_EDF = 10.0  # ... judged only where the curve has at least 10 degrees of freedom
 GRID = 40  # correlation times tried, log-spaced, before the best is refined
 STANDS_OUT = 0.5  # ... and when at its peak its deviation is at least half the other terms
@@ -299,7 +300,8 @@ def fit(c: Curve, rate: float, bandwidth: Optional[float] = None, quantum: Optio
     reliable = np.nonzero(c.edf >= TURN_EDF)[0]
     reliable = reliable if len(reliable) >= 3 else np.arange(len(c.adev))
     i_min = int(reliable[np.argmin(c.adev[reliable])])
-    inside = reliable[0] < i_min < reliable[-1]
+    # inside the curve and flat there (a white curve that merely wobbles at its end has no floor yet)
+    inside = bool(reliable[0] < i_min < reliable[-1] and abs(_local_slopes(c.tau, c.adev)[i_min]) < FLAT)
     floor = coef[1]
     if floor > 0.0 and inside:  # a floor counts when it stands out at the minimum, as a drift must at its peak
         rest = float((_design(c.m[i_min:i_min + 1], rate, bandwidth, T_best) @ coef)[0]) - floor
@@ -359,3 +361,31 @@ def quantisation_warning(axis: str, quantum: float, density: float, bandwidth: f
             f"of quantisation noise, a white floor of {floor * 1e6:.3g} ug/sqrt(Hz) at {rate:g} Hz), the sensor's "
             f"density {density * 1e6:.3g} ug/sqrt(Hz) ({rms * 1e3:.3g} mg rms) is below it: this log shows the ADC, "
             f"not the sensor's white noise (more bits or a lower vref resolve it)")
+
+
+# -- the white noise a log resolves (compare reports it) -------------------------------------------
+WHITE_MIN_SAMPLES = 3000  # 30 s at 100 Hz: the white level to a few per cent
+
+
+def white_noise(t: np.ndarray, counts: dict, vref: float, bits: int, supply: float, values: dict) -> Optional[dict]:
+    """Per axis the white noise density a static record resolves, beside the datasheet's (both at the supply),
+    or None when the record is too short, not evenly spaced, or quantisation-limited on every axis.
+
+    counts: axis -> ADC counts; values: the Accelerometer's parameters (preset) the record is read with.
+    """
+    if len(t) < WHITE_MIN_SAMPLES:
+        return None
+    try:
+        rate = check_rate(np.asarray(t, float))
+    except AllanError:
+        return None
+    out = {}
+    vs_ref = values["supply_reference"]
+    for a, c in counts.items():
+        g, quantum = counts_to_g(c, vref, bits, supply, values["sensitivity_nominal"], vs_ref)
+        bw, density = float(values[f"bandwidth_{a}"]), float(values[f"noise_density_{a}"])
+        limited = quantisation_warning(a, quantum, density, bw, rate, supply, vs_ref)
+        f = None if limited else fit(curve(g, rate), rate, bw, quantum=quantum, y=g)
+        out[a] = {"noise_density": f.white if f else None, "datasheet_density": density * vs_ref / supply,
+                  "rate_hz": rate, "note": limited}
+    return out if any(v["noise_density"] is not None for v in out.values()) else None

@@ -49,7 +49,8 @@ def add_arguments(p) -> None:
     p.add_argument("--duration", type=float, default=3600.0, help="--simulate: seconds (default 3600)")
     p.add_argument("--rate", type=float, default=100.0, help="--simulate: samples per second (default 100)")
     p.add_argument("--seed", type=int, default=1, help="--simulate: noise seed (default 1)")
-    p.add_argument("--parameters", type=Path, metavar="SSV", help="--simulate: parameter values from an .ssv on top of the preset")
+    p.add_argument("--parameters", type=Path, metavar="SSV",
+                   help="--simulate: parameter values from an .ssv on top of the preset")
     p.add_argument("--native", action="store_true", help="--simulate: the native FMUs (build/native/), much faster")
     p.add_argument("--preset", help="logs: Accelerometer preset (default: the log's device, else ADXL335_typical)")
     p.add_argument("--supply", type=float, help="accelerometer supply in V (default: the log's, else 3.0)")

@@ -147,8 +147,9 @@ def ssv_values(rec: Record, results: list[AxisResult]) -> tuple[dict, dict]:
             raise UserError(f"{rec.name}: {a}: the white noise is not resolved ({r.warning or 'quantisation-limited'}); "
                             "no parameter set is written from it")
         values[f"noise_density_{a}"] = f.white * rec.supply / vs_ref
+        less = " less the quantisation noise" if rec.quantum else ""
         sources[f"noise_density_{a}"] = (f"{where}: white level of the samples {f.white_samples * 1e6:.4g} ug/sqrt(Hz)"
-                                         f"{' less the quantisation noise' if rec.quantum else ''}, / sqrt(A = {f.correction:.4g}) "
+                                         f"{less}, / sqrt(A = {f.correction:.4g}) "
                                          f"(bandwidth {r.bandwidth:g} Hz), x Vs/Vs_ref = {rec.supply:g}/{vs_ref:g}")
         values[f"random_walk_{a}"] = f.random_walk
         sources[f"random_walk_{a}"] = f"{where}: the fitted K^2 tau / 3 term"
