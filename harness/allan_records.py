@@ -8,7 +8,7 @@ at that supply; the preset (the log's `device`, else ADXL335_typical) also gives
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional
 
@@ -127,6 +127,8 @@ def analyse(rec: Record) -> list[AxisResult]:
             if why is None and not f.dithered:
                 why = (f"{a}: quantisation-limited: the readings move by less than half a count (std "
                        f"{np.std(y) / rec.quantum:.2f} count of {rec.quantum * 1e3:.3g} mg): the white noise is not resolved")
+        if why:  # what the readings show is the ADC's noise (its own, or rounding): not the sensor's
+            f = replace(f, white=None)
         out.append(AxisResult(a, c, f, density, bw, why))
     longest = max(r.curve.tau[-1] for r in out)
     if rec.rows / rec.rate < SHORT_RECORD_S:
