@@ -318,14 +318,6 @@ def fit(c: Curve, rate: float, bandwidth: Optional[float] = None, quantum: Optio
     )
 
 
-def fitted_slope(c: Curve, lo: float, hi: float) -> float:
-    """The least-squares slope of log adev over log tau between two averaging times."""
-    sel = (c.tau >= lo) & (c.tau <= hi)
-    if sel.sum() < 2:
-        raise AllanError(f"fewer than 2 taus between {lo:g} and {hi:g} s")
-    return float(np.polyfit(np.log(c.tau[sel]), np.log(c.adev[sel]), 1)[0])
-
-
 # -- logs: counts, quantisation ---------------------------------------------------------------------
 def counts_to_g(counts: np.ndarray, vref: float, bits: int, supply: float, sensitivity_nominal: float,
                 supply_reference: float) -> tuple[np.ndarray, float]:

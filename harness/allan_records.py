@@ -7,7 +7,6 @@ at that supply; the preset (the log's `device`, else ADXL335_typical) also gives
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional
@@ -178,15 +177,3 @@ def write_ssv(path: Path, rec: Record, results: list[AxisResult]) -> Path:
                               f"measured from {rec.name}; the other parameters stay the preset's ({rec.preset})")
     path.write_text(text, encoding="utf-8")
     return path
-
-
-def white_noise_of(rec: Record) -> dict:
-    """The white noise the record resolves, per axis, beside the datasheet's (compare uses it)."""
-    out = {}
-    for r in analyse(rec):
-        out[r.axis] = {"noise_density": r.fit.white, "datasheet_density": r.datasheet_density, "warning": r.warning}
-    return out
-
-
-def finite(x: Optional[float]) -> Optional[float]:
-    return None if x is None or not math.isfinite(x) else float(x)
