@@ -38,7 +38,7 @@ typedef struct {
 
 struct Model {
     double s[3], n[3];        /* filter and noise states */
-    double b0[3], m[3], r[3]; /* eq. 10: turn-on bias, Gauss-Markov drift, random walk */
+    double b0[3], gm[3], walk[3]; /* eq. 10: turn-on bias b0, Gauss-Markov drift m, random walk r */
     double d[3];              /* eq. 8: the drift b0 + m + r */
     AdxlRng rng;
     double h; /* step size the decay factors were computed for (-1: none) */
@@ -190,7 +190,7 @@ static void sum_drift(Model *m)
 {
     for (int c = 0; c < m->channels; c++) {
         const int i = m->axes[c].i;
-        m->d[i] = m->b0[i] + m->m[i] + m->r[i];
+        m->d[i] = m->b0[i] + m->gm[i] + m->walk[i];
     }
 }
 
@@ -203,7 +203,7 @@ void model_initialize(Model *m, double t, double *v)
     const double Vs = v[VR_supply_voltage];
     filter_inputs(m, v, xs);
     for (int i = 0; i < 3; i++)
-        m->s[i] = m->n[i] = m->b0[i] = m->m[i] = m->r[i] = m->d[i] = 0.0;
+        m->s[i] = m->n[i] = m->b0[i] = m->gm[i] = m->walk[i] = m->d[i] = 0.0;
     for (int c = 0; c < m->channels; c++) {
         const Axis *a = &m->axes[c];
         m->s[a->i] = xs[c];
@@ -220,7 +220,7 @@ void model_initialize(Model *m, double t, double *v)
         for (int c = 0; c < m->channels; c++) {
             const Axis *a = &m->axes[c];
             if (a->drift > 0.0)
-                m->m[a->i] = a->drift * adxl_rng_normal(&m->rng);
+                m->gm[a->i] = a->drift * adxl_rng_normal(&m->rng);
         }
     sum_drift(m);
     model_outputs(m, t, v);
@@ -254,12 +254,12 @@ void model_step(Model *m, double t, double h, double *v)
         for (int c = 0; m->drifting && c < m->channels; c++) {
             const Axis *a = &m->axes[c];
             if (a->drift > 0.0)
-                m->m[a->i] = m->m[a->i] * a->drift_e + a->drift_q * adxl_rng_normal(&m->rng);
+                m->gm[a->i] = m->gm[a->i] * a->drift_e + a->drift_q * adxl_rng_normal(&m->rng);
         }
         for (int c = 0; m->walking && c < m->channels; c++) {
             const Axis *a = &m->axes[c];
             if (a->random_walk > 0.0)
-                m->r[a->i] = m->r[a->i] + a->walk_q * adxl_rng_normal(&m->rng);
+                m->walk[a->i] = m->walk[a->i] + a->walk_q * adxl_rng_normal(&m->rng);
         }
         sum_drift(m);
     }

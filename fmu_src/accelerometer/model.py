@@ -65,14 +65,14 @@ class Axis:
 
 
 class AccelerometerModel:
-    """State, per axis index i: filter s[i], noise n[i], drift b0[i] + m[i] + r[i]; and the generator."""
+    """State, per axis index i: filter s[i], noise n[i], drift b0[i] + gm[i] + walk[i]; and the generator."""
 
     def __init__(self) -> None:
         self.s = [0.0, 0.0, 0.0]  # eq. 5: output filter
         self.n = [0.0, 0.0, 0.0]  # eq. 6: Ornstein-Uhlenbeck noise
         self.b0 = [0.0, 0.0, 0.0]  # eq. 10: turn-on bias, drawn at initialisation
-        self.m = [0.0, 0.0, 0.0]  # eq. 10: Gauss-Markov bias drift
-        self.r = [0.0, 0.0, 0.0]  # eq. 10: bias random walk
+        self.gm = [0.0, 0.0, 0.0]  # eq. 10: Gauss-Markov bias drift (m_i)
+        self.walk = [0.0, 0.0, 0.0]  # eq. 10: bias random walk (r_i)
         self.d = [0.0, 0.0, 0.0]  # eq. 8: the drift b0 + m + r
         self.rng: Optional[Generator] = None
         self.axes: list[Axis] = []
@@ -138,10 +138,10 @@ class AccelerometerModel:
 
     def _sum_drift(self) -> None:
         """Eq. 8's d = b0 + m + r of every present axis."""
-        b0, m, r, d = self.b0, self.m, self.r, self.d
+        b0, gm, walk, d = self.b0, self.gm, self.walk, self.d
         for axis in self.axes:
             i = axis.i
-            d[i] = b0[i] + m[i] + r[i]
+            d[i] = b0[i] + gm[i] + walk[i]
 
     @staticmethod
     def inputs_ok(ax, ay, az, T, Vs, st) -> bool:
@@ -171,8 +171,8 @@ class AccelerometerModel:
         self.s = [0.0, 0.0, 0.0]
         self.n = [0.0, 0.0, 0.0]
         self.b0 = [0.0, 0.0, 0.0]
-        self.m = [0.0, 0.0, 0.0]
-        self.r = [0.0, 0.0, 0.0]
+        self.gm = [0.0, 0.0, 0.0]
+        self.walk = [0.0, 0.0, 0.0]
         self.d = [0.0, 0.0, 0.0]
         g = self.rng
         for axis, x in zip(self.axes, xs):
@@ -185,7 +185,7 @@ class AccelerometerModel:
                 if axis.turn_on_bias > 0.0:
                     self.b0[axis.i] = axis.turn_on_bias * g.normal()
         for axis in self.drifting:
-            self.m[axis.i] = axis.drift * g.normal()
+            self.gm[axis.i] = axis.drift * g.normal()
         self._sum_drift()
         return self._outputs(T, Vs)
 
@@ -206,20 +206,20 @@ class AccelerometerModel:
             if noise:
                 n[i] = n[i] * axis.e + axis.sigma * vr * axis.q * g.normal()
         if self.drifting or self.walking:
-            m, r = self.m, self.r
+            gm, walk = self.gm, self.walk
             for axis in self.drifting:
                 i = axis.i
-                m[i] = m[i] * axis.drift_e + axis.drift_q * g.normal()
+                gm[i] = gm[i] * axis.drift_e + axis.drift_q * g.normal()
             for axis in self.walking:
                 i = axis.i
-                r[i] = r[i] + axis.walk_q * g.normal()
+                walk[i] = walk[i] + axis.walk_q * g.normal()
             self._sum_drift()
         return self._outputs(T, Vs)
 
     # -- state --------------------------------------------------------------
     def get_state(self) -> dict:
         return {
-            "s": list(self.s), "n": list(self.n), "b0": list(self.b0), "m": list(self.m), "r": list(self.r),
+            "s": list(self.s), "n": list(self.n), "b0": list(self.b0), "gm": list(self.gm), "walk": list(self.walk),
             "rng": self.rng.get_state() if self.rng else None,
         }
 
@@ -231,7 +231,7 @@ class AccelerometerModel:
             return values
 
         self.s, self.n = three("s"), three("n")
-        self.b0, self.m, self.r = three("b0"), three("m"), three("r")
+        self.b0, self.gm, self.walk = three("b0"), three("gm"), three("walk")
         g = state["rng"]
         if g is not None:
             if self.rng is None:
