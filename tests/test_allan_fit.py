@@ -172,3 +172,41 @@ def test_bad_records_get_clear_errors():
     assert allan.check_rate(np.arange(100) * 0.01) == pytest.approx(100.0)
     jitter = np.arange(100) * 0.01 + np.tile([0.0, 0.0005], 50)  # 0.5 ms of jitter at 100 Hz is fine
     assert allan.check_rate(jitter) == pytest.approx(100.0, rel=0.06)
+
+
+def _gm_allan_variance(tau, T):
+    """A first-order Gauss-Markov process's Allan variance per unit variance (the continuous formula)."""
+    x = tau / T
+    return (2 * x - 3 + 4 * np.exp(-x) - np.exp(-2 * x)) / x**2
+
+
+def test_bias_instability_is_the_flat_minimum_over_0_664():
+    """Flicker noise has no FMU term: it is made here as the classic sum of Gauss-Markov processes with
+    equal rms every half decade (T = 0.1 .. 100 s), plus white noise below it and a random walk above,
+    10 000 s at 10 Hz.  Its Allan deviation is flat from 0.5 to a few hundred s; the known curve comes
+    from the continuous formulas."""
+    from scipy.signal import lfilter
+
+    fs, n, sig, white, K = 10.0, 100_000, 1e-4, 2e-5, 1e-5
+    Ts = [10 ** (k / 2) for k in range(-2, 5)]
+    rng = np.random.default_rng(7)
+    y = white * math.sqrt(fs / 2) * rng.standard_normal(n)  # one-sided density `white`
+    for T in Ts:
+        a = math.exp(-1 / (fs * T))
+        y += lfilter([sig * math.sqrt(1 - a * a)], [1, -a], rng.standard_normal(n), zi=[sig * a * rng.standard_normal()])[0]
+    y += np.cumsum(K / math.sqrt(fs) * rng.standard_normal(n))
+    c = allan.curve(y, fs)
+    f = allan.fit(c, fs, None)
+
+    def known(tau):
+        return math.sqrt(white**2 / (2 * tau) + sum(sig**2 * _gm_allan_variance(tau, T) for T in Ts) + K**2 * tau / 3)
+
+    assert f.minimum_inside and 0.5 <= f.instability_tau <= 300.0
+    assert allan.FLICKER * f.instability == pytest.approx(known(f.instability_tau), rel=0.10)
+    assert allan.FLICKER * f.flicker == pytest.approx(known(f.instability_tau), rel=0.10)  # the fitted floor agrees
+    assert f.random_walk == pytest.approx(K, rel=0.5)  # what the floor leaves to it, at the record's end
+    # the equivalent drift: a Gauss-Markov process whose Allan deviation peaks at the floor, where the minimum lies
+    drift, T = f.equivalent_drift()
+    assert allan.GM_PEAK_X == pytest.approx(1.8926, abs=1e-4)
+    assert T == pytest.approx(f.instability_tau / allan.GM_PEAK_X, rel=1e-9)
+    assert drift * math.sqrt(_gm_allan_variance(f.instability_tau, T)) == pytest.approx(allan.FLICKER * f.flicker, rel=1e-4)
