@@ -31,9 +31,11 @@ typedef struct {
     double sigma; /* stationary noise rms at Vs_ref */
     double tau;   /* filter time constant */
     double turn_on_bias, drift, drift_time, random_walk; /* eq. 10: rms of b0, rms of m, T, K */
-    /* for the step size h below: e = exp(-h/tau), q = sqrt(-expm1(-2h/tau)) = sqrt(1 - exp(-2h/tau)),
-     * drift_e = exp(-h/T), drift_q = drift sqrt(-expm1(-2h/T)), walk_q = random_walk sqrt(h) */
-    double e, q, drift_e, drift_q, walk_q;
+    /* for the step size h below: drift_e = exp(-h/T), drift_q = drift sqrt(-expm1(-2h/T)),
+     * walk_q = random_walk sqrt(h), e = exp(-h/tau), q = sqrt(-expm1(-2h/tau)) = sqrt(1 - exp(-2h/tau))
+     * (e and q last: the state's final bytes are then never all zero once stepping, so a damaged tail
+     * always changes the checksum; tests/test_fmi_behaviour.py damages exactly those) */
+    double drift_e, drift_q, walk_q, e, q;
 } Axis;
 
 struct Model {
