@@ -5,9 +5,12 @@
     python3 build.py test    # the same set-up and build, then the whole test suite
     python3 build.py build   # only the set-up and the build (build/)
     python3 build.py bench   # the step-cost benchmark (python -m harness bench)
+    python3 build.py system-packages   # only the Debian packages some tests need (root, apt-get)
 
 Needs only Python 3.11 (and gcc, for the C parts); everything else is
 installed into .venv from requirements.txt, once, and again when it changes.
+`test` also installs the Debian packages of SYSTEM_PACKAGES where it can (as root,
+with apt-get); where it cannot, the tests that need them skip, each naming its package.
 """
 from __future__ import annotations
 
@@ -32,6 +35,52 @@ from fmu_src.models import MODELS  # noqa: E402  (the one registry of the models
 
 # model identifier -> package under fmu_src/
 PYTHON_FMUS = {m.identifier: m.package for m in MODELS}
+
+
+# Debian packages that some tests need (not Python: they stay out of .venv), and what each is for
+SYSTEM_PACKAGES = {
+    "wine64": "runs the win64 / x86_64-windows binaries and the C driver built for Windows",
+    "gcc-avr": "compiles the Arduino sketch for the ATmega328P",
+    "avr-libc": "the C library of the sketch's AVR build",
+    "arduino-core-avr": "the Arduino AVR core the sketch is built against",
+    "simavr": "the ATmega328P emulator of the virtual UNO",
+    "libsimavr-dev": "simavr's C library and headers (the virtual UNO is built on them)",
+    "libxml2": "needed by the Reference FMUs' fmusim (../shared/tools)",
+    "libminizip1": "needed by the Reference FMUs' fmusim",
+    "libsundials-cvode6": "needed by the Reference FMUs' fmusim",
+}
+
+
+def missing_system_packages() -> list[str]:
+    """The SYSTEM_PACKAGES that dpkg does not list as installed (all of them where there is no dpkg)."""
+    missing = []
+    for name in SYSTEM_PACKAGES:
+        try:
+            out = subprocess.run(["dpkg-query", "-W", "-f=${Status}", name], capture_output=True, text=True)
+        except FileNotFoundError:
+            return list(SYSTEM_PACKAGES)
+        if "install ok installed" not in out.stdout:
+            missing.append(name)
+    return missing
+
+
+def ensure_system_packages(required: bool) -> None:
+    """apt-get install what is missing, as root; otherwise say which tests will skip (or fail, if required)."""
+    missing = missing_system_packages()
+    if not missing:
+        return
+    if os.geteuid() == 0 and shutil.which("apt-get"):
+        log(f"installing Debian packages: {' '.join(missing)}")
+        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+        ok = subprocess.call(["apt-get", "update", "-q"], env=env, stdout=subprocess.DEVNULL) == 0
+        ok = ok and subprocess.call(["apt-get", "install", "-y", "-q", *missing], env=env, stdout=subprocess.DEVNULL) == 0
+        missing = missing_system_packages()
+        if not missing:
+            return
+    what = "; ".join(f"{name} ({SYSTEM_PACKAGES[name]})" for name in missing)
+    if required:
+        raise SystemExit(f"[build] cannot install the Debian packages {what}: apt-get install {' '.join(missing)}")
+    log(f"the tests that need these Debian packages will skip: {what}")
 
 
 def log(msg: str) -> None:
@@ -97,8 +146,9 @@ def fmi_headers() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def compile_guard(out: Path) -> Path:
-    """The C guard that fronts every pythonfmu binary (fmu_src/common/guard.c)."""
+def compile_guard(out: Path, guid: str) -> Path:
+    """The C guard that fronts a pythonfmu binary (fmu_src/common/guard.c), for the model of `guid`
+    (one per model: it refuses another GUID and tags its FMU states with it)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))
     from fmu_src.common.description import LOG_CATEGORIES
@@ -107,6 +157,7 @@ def compile_guard(out: Path) -> Path:
     categories = ",".join(f'"{name}"' for name in LOG_CATEGORIES)
     cmd = [
         "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11", f"-DADXL_LOG_CATEGORIES={categories}",
+        f'-DADXL_MODEL_GUID="{guid}"',
         f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
     ]
     subprocess.run(cmd, check=True)
@@ -117,17 +168,12 @@ def compile_guard(out: Path) -> Path:
 # packages an FMU imports besides common/ and its own
 USES = {"empty": ("accelerometer",)}
 
-ENTRY = '''"""Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py)."""
-# pythonfmu 0.7.0 runs this file again at every fmi2Instantiate and then releases a
-# reference to this module's dict that it never took (a borrowed PyModule_GetDict);
-# taking one reference per run keeps the dict alive however many instances follow.
-globals().setdefault("_refs_taken_for_pythonfmu", []).append(globals())
+ENTRY = '''# Entry point of {identifier}.fmu for pythonfmu's loader (written by build.py). It defines no
+# class on purpose: pythonfmu 0.7.0 runs it again at every fmi2Instantiate and leaks memory for
+# every class it defines (see {top}/common/pythonfmu_entry.py).
+from {top}.common.pythonfmu_entry import adopt
 
-from {top}.{package}.slave import {identifier} as _Slave
-
-
-class {identifier}(_Slave):
-    pass
+adopt(globals(), "{top}.{package}.slave", "{identifier}")
 '''
 
 
@@ -179,16 +225,20 @@ def build_pythonfmu(identifier: str, package: str, dest: Path, guard: Path | Non
 
 def build_all() -> None:
     BUILD.mkdir(exist_ok=True)
-    guard = compile_guard(BUILD / "obj" / "guard.so")
-    for identifier, package in PYTHON_FMUS.items():
-        log(f"building build/{identifier}.fmu")
-        build_pythonfmu(identifier, package, BUILD / f"{identifier}.fmu", guard)
+    for model in MODELS:
+        log(f"building build/{model.identifier}.fmu")
+        guard = compile_guard(BUILD / "obj" / f"guard_{model.identifier}.so", model.definition.guid)
+        build_pythonfmu(model.identifier, model.package, BUILD / f"{model.identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
-    # further steps (the SSP, the native FMUs), one script each, run in name order
-    for step in sorted((ROOT / "tools" / "build_steps").glob("*.py")):
-        log(f"step {step.name}")
-        subprocess.run([sys.executable, str(step)], check=True, cwd=ROOT)
+    # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP,
+    # the FMI 3.0 FMUs, the firmware for the UNO and the virtual UNO that runs it
+    from tools.build_steps import firmware, fmi3, native, ssp
+
+    ssp.build(BUILD)
+    native.build(BUILD / "native")
+    fmi3.build(BUILD / "fmi3")  # the same models as FMI 3.0 FMUs
+    firmware.build(BUILD / "firmware")
 
 
 # -- verbs -------------------------------------------------------------------------
@@ -202,7 +252,13 @@ def verb_run(args: list[str]) -> int:
     return subprocess.call([sys.executable, "-m", "harness", "paper", "--out", str(ROOT / "out" / "paper"), *args], cwd=ROOT)
 
 
+def verb_system_packages(args: list[str]) -> int:
+    ensure_system_packages(required=True)
+    return 0
+
+
 def verb_test(args: list[str]) -> int:
+    ensure_system_packages(required=bool(os.environ.get("ADXL_REQUIRE_SYSTEM_PACKAGES")))
     build_all()
     return subprocess.call([sys.executable, "-m", "pytest", "-q", *(args or ["tests"])], cwd=ROOT)
 
@@ -212,7 +268,8 @@ def verb_bench(args: list[str]) -> int:
     return subprocess.call([sys.executable, "-m", "harness", "bench", *args], cwd=ROOT)
 
 
-VERBS = {"build": verb_build, "run": verb_run, "test": verb_test, "bench": verb_bench}
+VERBS = {"build": verb_build, "run": verb_run, "test": verb_test, "bench": verb_bench,
+         "system-packages": verb_system_packages}
 
 
 def main() -> int:

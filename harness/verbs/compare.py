@@ -9,6 +9,7 @@ from fmu_src.common.variables import G_N
 from .. import compare as cmp
 from ..bands import BAND_QUANTISATION, BAND_SEMS, band_names
 from ..errors import FAILED, OK
+from ..fmu import add_fmi_option
 from ..montecarlo import MonteCarloSettings
 from ..summary import format_table, no_negative_zero
 from ..supply import DITHER_STD_LSB, QUANTISATION_LSB
@@ -39,7 +40,8 @@ same margin).  The supply estimate solves
 |a(Vs)| = g_local/g_n under the ratiometric model (zero g at Vs/2, sensitivity
 S Vs/Vs_ref); its uncertainty comes from each mean's scatter and its
 quantisation: 1/sqrt(12) LSB for one reading or undithered counts (std < 0.5
-LSB: every row rounds alike), (1/sqrt(12))/sqrt(n) for a mean of n dithered rows.  Bad lines are listed with their line numbers and skipped
+LSB: every row rounds alike), (1/sqrt(12))/sqrt(n) for a mean of n dithered
+rows.  Bad lines are listed with their line numbers and skipped
 (a row whose orientation is not a known name is one).  Warnings on stderr (and
 "warnings" in --json): a `device` that names no preset, a metadata orientation
 that the orientation column contradicts, rows at the ADC rails (0 or 2^N - 1:
@@ -60,9 +62,11 @@ def add_arguments(p) -> None:
     p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    add_fmi_option(p)
     p.add_argument("--check", action="store_true", help="exit 1 when a measured mean lies outside the band")
-    p.add_argument("--mc-n", type=int, help="--band montecarlo: device instances (default 200)")
-    p.add_argument("--mc-workers", type=int, help="--band montecarlo: LocalCluster worker processes (default 2)")
+    p.add_argument("--mc-n", type=int, help=f"--band montecarlo: device instances (default {MonteCarloSettings.n})")
+    p.add_argument("--mc-workers", type=int,
+                   help=f"--band montecarlo: LocalCluster worker processes (default {MonteCarloSettings.workers})")
     p.add_argument("--mc-scheduler", metavar="ADDRESS", help="--band montecarlo: an existing Dask scheduler instead")
 
 
@@ -131,8 +135,9 @@ def render(c: cmp.Comparison) -> str:
             else:
                 unc = f" +/- {se.uncertainty:.2g}" if se.uncertainty is not None else ""
                 other = [r for r in se.roots if abs(r - se.value) > 1e-9]
+                farther = f"; the other root, {other[0]:.3f} V, points farther from gravity" if other else ""
                 out.append(f"supply that makes |reading| = local gravity (ratiometric): {se.value:.4f}{unc} V (1 sigma: "
-                           "count scatter and quantisation)" + (f"; the other root, {other[0]:.3f} V, points farther from gravity" if other else ""))
+                           "count scatter and quantisation)" + farther)
                 if se.quantisation:
                     out.append("  quantisation per mean: " + _quantisation_text(se.quantisation, g))
                 for label, v in se.systematic.items():
@@ -154,7 +159,7 @@ def run(args) -> int:
     c = cmp.compare(
         args.log, preset=args.preset, gravity=args.gravity, orientation=args.orientation, supply=args.supply,
         adc_bits=args.adc_bits, vref=args.vref, band=args.band, duration=args.duration, rate=args.rate,
-        seed=args.seed, native=args.native, mc=mc,
+        seed=args.seed, native=args.native, mc=mc, fmi=args.fmi,
     )
     for w in c.warnings:  # on stderr whatever the output format; also in --json's "warnings"
         print(f"warning: {w}", file=sys.stderr)

@@ -7,6 +7,7 @@ import time
 
 from .. import eq4
 from ..errors import OK
+from ..fmu import add_fmi_option
 from ..outputs import prepare_dir
 from ..paper import report as paper_report
 from ..paper.study import run_study
@@ -36,9 +37,11 @@ the datasheet band.
 def add_arguments(p) -> None:
     p.add_argument("--out", default="out/paper", help="output directory (default out/paper)")
     p.add_argument("--duration", type=float, default=300.0, help="simulated seconds per variant (default 300, the paper's)")
-    p.add_argument("--rate", type=float, default=100.0, help="communication rate in Hz (default 100: 2 samples per filter bandwidth)")
+    p.add_argument("--rate", type=float, default=100.0,
+                   help="communication rate in Hz (default 100: 2 samples per filter bandwidth)")
     p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/)")
+    add_fmi_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -46,7 +49,7 @@ def run(args) -> int:
     out = prepare_dir(args.out, "--out")
     say = (lambda s: None) if args.quiet else (lambda s: print(f"[paper] {s}", file=sys.stderr, flush=True))
     study = run_study(out, duration=args.duration, rate=args.rate, seed=args.seed, native=args.native,
-                      progress=not args.quiet, log=say)
+                      progress=not args.quiet, log=say, fmi=args.fmi)
     say("figures and the report")
     # matplotlib (0.6 s to import) only when there is something to draw, not for every CLI start
     from ..paper import figures
@@ -94,7 +97,8 @@ def summary(study) -> dict:
         "duration_s": study.duration,
         "rate_hz": study.rate,
         "counts": study.counts,
-        "gravity": {r["preset"]: {"by_hand": r["g_by_hand"], "fmu": r["g_fmu"], "paper": r["g_paper"]} for r in study.gravity_rows},
+        "gravity": {r["preset"]: {"by_hand": r["g_by_hand"], "fmu": r["g_fmu"], "paper": r["g_paper"]}
+                    for r in study.gravity_rows},
         "tables": tables,
         "error_definition": study.error_verdict,
         "errors": study.error_rows,
