@@ -1,24 +1,84 @@
 /* driver.c: runs a native FMU without Python, straight from its files.
  *
- *   driver FMU_DIR IN_CSV OUT_CSV
+ *   driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...]
+ *   driver --script FMU_DIR SCRIPT
  *
- * FMU_DIR is an unzipped FMU (modelDescription.xml, binaries/linux64/<id>.so);
- * IN_CSV and OUT_CSV are one of the shared test vectors (tests/vectors/, format
- * in tools/make_vectors.py).  The driver loads the binary with dlopen, checks
- * that no libpython is mapped into its process, runs the vector on two
+ * FMU_DIR is an unzipped FMU (modelDescription.xml, binaries/linux64/<id>.so, or
+ * binaries/win64/<id>.dll when the driver is built for Windows); IN_CSV and
+ * OUT_CSV are one of the shared test vectors (tests/vectors/, format in
+ * tools/make_vectors.py).  The driver loads the binary (dlopen, LoadLibrary),
+ * checks that no libpython is mapped into its process, runs the vector on two
  * instances side by side, and compares every output with the expected one bit
  * for bit.  Halfway it saves the FMU state, serializes it, and at the end
  * deserializes it and runs the second half again, which must repeat exactly.
+ * Several vectors run one after the other in one process (Wine starts slowly).
+ * With --script it runs the calls of SCRIPT (see run_script) and prints every
+ * call's status and every message the FMU logs, to be compared across platforms.
  * Exit status: 0 all equal, 1 a difference, 2 a usage, file or FMI error.
  */
 #define _GNU_SOURCE
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+
+/* ---- the platform: loading a library ------------------------------------------ */
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM_FOLDER "win64"
+#define LIBRARY_EXT ".dll"
+typedef HMODULE Library;
+static Library library_open(const char *path) { return LoadLibraryA(path); }
+static void *library_symbol(Library lib, const char *name)
+{
+    FARPROC p = GetProcAddress(lib, name);
+    void *v;
+    memcpy(&v, &p, sizeof v);
+    return v;
+}
+static void library_close(Library lib) { FreeLibrary(lib); }
+static const char *library_error(void)
+{
+    static char buf[64];
+    snprintf(buf, sizeof buf, "Windows error %lu", (unsigned long)GetLastError());
+    return buf;
+}
+static int libpython_mapped(void)
+{
+    char name[32];
+    if (GetModuleHandleA("python3.dll"))
+        return 1;
+    for (int minor = 0; minor < 40; minor++) {
+        snprintf(name, sizeof name, "python3%d.dll", minor);
+        if (GetModuleHandleA(name))
+            return 1;
+    }
+    return 0;
+}
+#else
+#include <dlfcn.h>
+#define PLATFORM_FOLDER "linux64"
+#define LIBRARY_EXT ".so"
+typedef void *Library;
+static Library library_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *library_symbol(Library lib, const char *name) { return dlsym(lib, name); }
+static void library_close(Library lib) { dlclose(lib); }
+static const char *library_error(void) { return dlerror(); }
+static int libpython_mapped(void)
+{
+    FILE *maps = fopen("/proc/self/maps", "r");
+    char line[4096];
+    int found = 0;
+    if (!maps)
+        return -1;
+    while (fgets(line, sizeof line, maps))
+        found |= strstr(line, "libpython") != NULL;
+    fclose(maps);
+    return found;
+}
+#endif
 
 #define MAX_VARS 256
 #define MAX_COLS 64
@@ -54,6 +114,11 @@ typedef struct {
     fmi2SerializedFMUstateSizeTYPE *stateSize;
     fmi2SerializeFMUstateTYPE *serialize;
     fmi2DeSerializeFMUstateTYPE *deserialize;
+    fmi2ResetTYPE *reset;
+    fmi2SetDebugLoggingTYPE *setDebugLogging;
+    fmi2GetRealStatusTYPE *getRealStatus;
+    fmi2CancelStepTYPE *cancelStep;
+    fmi2GetDirectionalDerivativeTYPE *getDirectionalDerivative;
 } Api;
 
 static void die(const char *fmt, ...)
@@ -219,11 +284,13 @@ static void read_out(const char *path, Vector *vec)
 }
 
 /* ---- FMI -------------------------------------------------------------------- */
+static FILE *log_to; /* stderr, or stdout in --script mode (the messages are the output) */
+
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...)
 {
     (void)env;
-    fprintf(stderr, "[%s] %s (status %d): %s\n", name, category, (int)status, message);
+    fprintf(log_to ? log_to : stderr, "[%s] %s (status %d): %s\n", name, category, (int)status, message);
 }
 
 static void check(fmi2Status s, const char *what)
@@ -264,20 +331,44 @@ static double get_value(const Api *f, fmi2Component c, const Var *v)
 }
 
 static long differences;
+static unsigned long long worst_ulps; /* the largest distance of a difference, in units in the last place */
+
+/* How many doubles lie between a and b (0: the same bits; huge: a sign or a NaN apart). */
+static unsigned long long ulps(double a, double b)
+{
+    long long ia, ib;
+    memcpy(&ia, &a, sizeof ia);
+    memcpy(&ib, &b, sizeof ib);
+    if ((ia < 0) != (ib < 0) || a != a || b != b)
+        return ia == ib ? 0 : ~0ULL;
+    return ia > ib ? (unsigned long long)(ia - ib) : (unsigned long long)(ib - ia);
+}
+
+static void note_difference(double got, double want)
+{
+    unsigned long long u = ulps(got, want);
+    differences++;
+    if (u > worst_ulps)
+        worst_ulps = u;
+}
 
 /* Outputs after step `row` (row 0: after initialisation) against the vector, bit for bit. */
 static void compare(const Api *f, fmi2Component c, const Vector *vec, int row, double t, const char *who)
 {
     const double *want = vec->expected + (size_t)row * (size_t)(1 + vec->outs.n);
     if (memcmp(&t, &want[0], sizeof t) != 0) {
-        if (differences++ < 10)
+        if (differences < 10)
             fprintf(stderr, "%s row %d: time %.17g, expected %.17g\n", who, row, t, want[0]);
+        note_difference(t, want[0]);
     }
     for (int i = 0; i < vec->outs.n; i++) {
         double got = get_value(f, c, vec->outs.var[i]);
-        if (memcmp(&got, &want[1 + i], sizeof got) != 0 && differences++ < 10)
-            fprintf(stderr, "%s row %d: %s = %.17g, expected %.17g\n", who, row, vec->outs.var[i]->name, got,
-                    want[1 + i]);
+        if (memcmp(&got, &want[1 + i], sizeof got) != 0) {
+            if (differences < 10)
+                fprintf(stderr, "%s row %d: %s = %.17g, expected %.17g\n", who, row, vec->outs.var[i]->name, got,
+                        want[1 + i]);
+            note_difference(got, want[1 + i]);
+        }
     }
 }
 
@@ -291,44 +382,22 @@ static void step_row(const Api *f, fmi2Component c, const Vector *vec, int k, do
     *t = row[0] + row[1];
 }
 
-static int libpython_mapped(void)
+/* The binary of the unzipped FMU in `dir`, loaded, with every function the driver calls. */
+static Library load_fmu(const char *dir, Api *f, char *ident, char *guid)
 {
-    FILE *maps = fopen("/proc/self/maps", "r");
-    char line[4096];
-    int found = 0;
-    if (!maps)
-        return -1;
-    while (fgets(line, sizeof line, maps))
-        found |= strstr(line, "libpython") != NULL;
-    fclose(maps);
-    return found;
-}
-
-int main(int argc, char **argv)
-{
-    char path[4096], ident[128], guid[128];
-    Vector vec;
-    Api f;
-    if (argc != 4)
-        die("usage: driver FMU_DIR IN_CSV OUT_CSV");
-    memset(&vec, 0, sizeof vec);
-
-    snprintf(path, sizeof path, "%s/modelDescription.xml", argv[1]);
+    char path[4096];
+    nvars = 0;
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
     char *xml = slurp(path);
     read_description(xml, ident, guid);
     free(xml);
-    read_in(argv[2], &vec);
-    read_out(argv[3], &vec);
-    if (vec.nrows < 2)
-        die("%s: the vector needs at least two steps", argv[2]);
-
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], ident);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM_FOLDER "/%s" LIBRARY_EXT, dir, ident);
+    Library lib = library_open(path);
     if (!lib)
-        die("dlopen %s: %s", path, dlerror());
+        die("cannot load %s: %s", path, library_error());
 #define SYM(field, name)                                       \
-    *(void **)(&f.field) = dlsym(lib, name);                   \
-    if (!f.field)                                              \
+    *(void **)(&f->field) = library_symbol(lib, name);         \
+    if (!f->field)                                             \
         die("%s does not export %s", path, name);
     SYM(instantiate, "fmi2Instantiate") SYM(freeInstance, "fmi2FreeInstance")
     SYM(setupExperiment, "fmi2SetupExperiment") SYM(enterInit, "fmi2EnterInitializationMode")
@@ -337,21 +406,54 @@ int main(int argc, char **argv)
     SYM(setReal, "fmi2SetReal") SYM(setInteger, "fmi2SetInteger") SYM(setBoolean, "fmi2SetBoolean")
     SYM(getState, "fmi2GetFMUstate") SYM(setState, "fmi2SetFMUstate") SYM(freeState, "fmi2FreeFMUstate")
     SYM(stateSize, "fmi2SerializedFMUstateSize") SYM(serialize, "fmi2SerializeFMUstate")
-    SYM(deserialize, "fmi2DeSerializeFMUstate")
+    SYM(deserialize, "fmi2DeSerializeFMUstate") SYM(reset, "fmi2Reset") SYM(setDebugLogging, "fmi2SetDebugLogging")
+    SYM(getRealStatus, "fmi2GetRealStatus") SYM(cancelStep, "fmi2CancelStep")
+    SYM(getDirectionalDerivative, "fmi2GetDirectionalDerivative")
 #undef SYM
+    return lib;
+}
 
-    int py = libpython_mapped();
-    printf("libpython mapped into this process: %s\n", py < 0 ? "unknown" : py ? "YES" : "no");
-    if (py != 0)
-        die("expected a process without libpython");
+/* file:// URI of dir/resources (pythonfmu finds its slave there; the native FMUs ignore it). */
+static void resource_uri(const char *dir, char *out, size_t n)
+{
+    char full[4096];
+#ifdef _WIN32
+    if (!_fullpath(full, dir, sizeof full))
+        snprintf(full, sizeof full, "%s", dir);
+    for (char *p = full; *p; p++)
+        if (*p == '\\')
+            *p = '/';
+#else
+    if (!realpath(dir, full))
+        snprintf(full, sizeof full, "%s", dir);
+#endif
+    snprintf(out, n, "file://%s%s/resources", full[0] == '/' ? "" : "/", full);
+}
 
-    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+static fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+/* One vector on two instances side by side, a serialized state replayed; the number of differences. */
+static long run_vector(const char *dir, const char *in_csv, const char *out_csv)
+{
+    char ident[128], guid[128], resources[4200];
+    Vector vec;
+    Api f;
+    memset(&vec, 0, sizeof vec);
+    Library lib = load_fmu(dir, &f, ident, guid);
+    read_in(in_csv, &vec);
+    read_out(out_csv, &vec);
+    if (vec.nrows < 2)
+        die("%s: the vector needs at least two steps", in_csv);
+    resource_uri(dir, resources, sizeof resources);
+    differences = 0;
+    worst_ulps = 0;
+
     fmi2Component c[INSTANCES];
     const double t0 = vec.rows[0];
     for (int n = 0; n < INSTANCES; n++) {
         char name[32];
         snprintf(name, sizeof name, "driver%d", n);
-        c[n] = f.instantiate(name, fmi2CoSimulation, guid, "file:///nonexistent", &cb, fmi2False, fmi2False);
+        c[n] = f.instantiate(name, fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
         if (!c[n])
             die("fmi2Instantiate failed");
         check(f.setupExperiment(c[n], fmi2False, 0.0, t0, fmi2False, 0.0), "fmi2SetupExperiment");
@@ -402,10 +504,212 @@ int main(int argc, char **argv)
         check(f.terminate(c[n]), "fmi2Terminate");
         f.freeInstance(c[n]);
     }
-    dlclose(lib);
-    printf("%s: %d steps x %d instances + %d replayed, %d outputs each: %ld differences\n", ident, vec.nrows,
+    library_close(lib);
+    printf("%s %s: %d steps x %d instances + %d replayed, %d outputs each: %ld differences", ident, in_csv, vec.nrows,
            INSTANCES, vec.nrows - half, vec.outs.n, differences);
+    printf(differences ? " (at most %llu ulp)\n" : "\n", worst_ulps);
     free(vec.rows);
     free(vec.expected);
-    return differences ? 1 : 0;
+    return differences;
+}
+
+/* ---- --script: calls one by one, every status and message printed ------------ */
+static void status_line(const char *call, fmi2Status s) { printf("  %s -> status %d\n", call, (int)s); }
+
+/* Set `n` values of one type in one call: names[i] = values[i] (the type of the first name). */
+static fmi2Status set_many(const Api *f, fmi2Component c, char **names, char **values, int n)
+{
+    fmi2ValueReference vr[MAX_COLS];
+    fmi2Real r[MAX_COLS];
+    fmi2Integer k[MAX_COLS];
+    fmi2Boolean b[MAX_COLS];
+    char type = find(names[0])->type;
+    for (int i = 0; i < n; i++) {
+        vr[i] = find(names[i])->vr;
+        r[i] = strtod(values[i], NULL);
+        k[i] = (fmi2Integer)strtol(values[i], NULL, 10);
+        b[i] = strtod(values[i], NULL) != 0.0;
+    }
+    return type == 'R' ? f->setReal(c, vr, (size_t)n, r) : type == 'I' ? f->setInteger(c, vr, (size_t)n, k)
+                                                          : f->setBoolean(c, vr, (size_t)n, b);
+}
+
+/* SCRIPT: one call a line, words separated by blanks; '#' starts a comment line.
+ *   case NAME...        free the instance, instantiate a new one ("dev")
+ *   setup               fmi2SetupExperiment(start 0, no stop)
+ *   enter | exit        fmi2EnterInitializationMode | fmi2ExitInitializationMode
+ *   set VAR VALUE...    one fmi2Set<Type> call for every VAR VALUE pair (the first VAR's type)
+ *   get VAR             fmi2Get<Type>, value printed exactly (%.17g)
+ *   getvr R|I|B VR...   fmi2Get<Type> with raw value references
+ *   setvr R|I|B VR X    fmi2Set<Type> with a raw value reference
+ *   step H              fmi2DoStep(t, H); t moves on by H when it succeeds
+ *   terminate | reset | cancel | derivative | lasttime
+ *   logging CATEGORY    fmi2SetDebugLogging(on, 1, {CATEGORY})
+ *   deserialize HEX     fmi2DeSerializeFMUstate of these bytes, then fmi2SetFMUstate on success
+ *   roundtrip           fmi2GetFMUstate, serialize, deserialize, set, free */
+static int run_script(const char *dir, const char *script)
+{
+    char ident[128], guid[128], resources[4200];
+    Api f;
+    Library lib = load_fmu(dir, &f, ident, guid);
+    resource_uri(dir, resources, sizeof resources);
+    char *text = slurp(script), *save = NULL;
+    fmi2Component c = NULL;
+    double t = 0.0;
+    log_to = stdout;
+    for (char *line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        char *w[2 * MAX_COLS + 2], *tok, *wsave = NULL;
+        int n = 0;
+        if (line[0] == '#')
+            continue;
+        for (tok = strtok_r(line, " \t\r", &wsave); tok && n < 2 * MAX_COLS + 2; tok = strtok_r(NULL, " \t\r", &wsave))
+            w[n++] = tok;
+        if (n == 0)
+            continue;
+        fflush(stdout);
+        if (strcmp(w[0], "case") == 0) {
+            if (c)
+                f.freeInstance(c);
+            printf("case");
+            for (int i = 1; i < n; i++)
+                printf(" %s", w[i]);
+            printf("\n");
+            c = f.instantiate("dev", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
+            t = 0.0;
+            if (!c)
+                die("fmi2Instantiate failed");
+            continue;
+        }
+        if (!c)
+            die("%s: '%s' before the first case", script, w[0]);
+        if (strcmp(w[0], "setup") == 0)
+            status_line("fmi2SetupExperiment", f.setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        else if (strcmp(w[0], "enter") == 0)
+            status_line("fmi2EnterInitializationMode", f.enterInit(c));
+        else if (strcmp(w[0], "exit") == 0)
+            status_line("fmi2ExitInitializationMode", f.exitInit(c));
+        else if (strcmp(w[0], "set") == 0 && n >= 3 && n % 2 == 1) {
+            char *names[MAX_COLS], *values[MAX_COLS];
+            for (int i = 0; i < (n - 1) / 2; i++)
+                names[i] = w[1 + 2 * i], values[i] = w[2 + 2 * i];
+            status_line("fmi2Set", set_many(&f, c, names, values, (n - 1) / 2));
+        } else if (strcmp(w[0], "get") == 0 && n == 2) {
+            Var *v = find(w[1]);
+            fmi2Status s;
+            if (v->type == 'R') {
+                fmi2Real r = 0;
+                s = f.getReal(c, &v->vr, 1, &r);
+                printf("  %s = %.17g\n", v->name, r);
+            } else if (v->type == 'I') {
+                fmi2Integer k = 0;
+                s = f.getInteger(c, &v->vr, 1, &k);
+                printf("  %s = %d\n", v->name, (int)k);
+            } else {
+                fmi2Boolean b = 0;
+                s = f.getBoolean(c, &v->vr, 1, &b);
+                printf("  %s = %d\n", v->name, (int)b);
+            }
+            status_line("fmi2Get", s);
+        } else if (strcmp(w[0], "getvr") == 0 && n >= 3) {
+            fmi2ValueReference vr[MAX_COLS];
+            fmi2Real r[MAX_COLS];
+            fmi2Integer k[MAX_COLS];
+            fmi2Boolean b[MAX_COLS];
+            int m = n - 2;
+            for (int i = 0; i < m; i++)
+                vr[i] = (fmi2ValueReference)strtoul(w[2 + i], NULL, 10);
+            fmi2Status s = w[1][0] == 'R' ? f.getReal(c, vr, (size_t)m, r)
+                         : w[1][0] == 'I' ? f.getInteger(c, vr, (size_t)m, k) : f.getBoolean(c, vr, (size_t)m, b);
+            status_line("fmi2Get (raw)", s);
+        } else if (strcmp(w[0], "setvr") == 0 && n == 4) {
+            fmi2ValueReference vr = (fmi2ValueReference)strtoul(w[2], NULL, 10);
+            fmi2Real r = strtod(w[3], NULL);
+            fmi2Integer k = (fmi2Integer)strtol(w[3], NULL, 10);
+            fmi2Boolean b = r != 0.0;
+            fmi2Status s = w[1][0] == 'R' ? f.setReal(c, &vr, 1, &r)
+                         : w[1][0] == 'I' ? f.setInteger(c, &vr, 1, &k) : f.setBoolean(c, &vr, 1, &b);
+            status_line("fmi2Set (raw)", s);
+        } else if (strcmp(w[0], "step") == 0 && n == 2) {
+            double h = strtod(w[1], NULL);
+            fmi2Status s = f.doStep(c, t, h, fmi2True);
+            if (s == fmi2OK)
+                t += h;
+            status_line("fmi2DoStep", s);
+        } else if (strcmp(w[0], "terminate") == 0)
+            status_line("fmi2Terminate", f.terminate(c));
+        else if (strcmp(w[0], "reset") == 0) {
+            status_line("fmi2Reset", f.reset(c));
+            t = 0.0;
+        } else if (strcmp(w[0], "cancel") == 0)
+            status_line("fmi2CancelStep", f.cancelStep(c));
+        else if (strcmp(w[0], "derivative") == 0) {
+            fmi2ValueReference vr = 0;
+            fmi2Real dv = 1.0, out = 0.0;
+            status_line("fmi2GetDirectionalDerivative", f.getDirectionalDerivative(c, &vr, 1, &vr, 1, &dv, &out));
+        } else if (strcmp(w[0], "lasttime") == 0) {
+            fmi2Real last = -1.0;
+            fmi2Status s = f.getRealStatus(c, fmi2LastSuccessfulTime, &last);
+            printf("  last successful time = %.17g\n", last);
+            status_line("fmi2GetRealStatus", s);
+        } else if (strcmp(w[0], "logging") == 0 && n == 2) {
+            fmi2String cats[1] = {w[1]};
+            status_line("fmi2SetDebugLogging", f.setDebugLogging(c, fmi2True, 1, cats));
+        } else if (strcmp(w[0], "deserialize") == 0 && n == 2) {
+            size_t len = strlen(w[1]) / 2;
+            fmi2Byte *bytes = malloc(len + 1);
+            for (size_t i = 0; i < len; i++) {
+                unsigned x = 0;
+                sscanf(w[1] + 2 * i, "%2x", &x);
+                bytes[i] = (fmi2Byte)x;
+            }
+            fmi2FMUstate st = NULL;
+            fmi2Status s = f.deserialize(c, bytes, len, &st);
+            status_line("fmi2DeSerializeFMUstate", s);
+            if (st)
+                f.freeState(c, &st);
+            free(bytes);
+        } else if (strcmp(w[0], "roundtrip") == 0) {
+            fmi2FMUstate st = NULL, back = NULL;
+            size_t size = 0;
+            status_line("fmi2GetFMUstate", f.getState(c, &st));
+            status_line("fmi2SerializedFMUstateSize", f.stateSize(c, st, &size));
+            fmi2Byte *blob = malloc(size ? size : 1);
+            status_line("fmi2SerializeFMUstate", f.serialize(c, st, blob, size));
+            status_line("fmi2DeSerializeFMUstate", f.deserialize(c, blob, size, &back));
+            status_line("fmi2SetFMUstate", f.setState(c, back));
+            f.freeState(c, &st);
+            f.freeState(c, &back);
+            free(blob);
+        } else
+            die("%s: cannot read the line starting '%s'", script, w[0]);
+    }
+    if (c)
+        f.freeInstance(c);
+    free(text);
+    library_close(lib);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc == 4 && strcmp(argv[1], "--script") == 0)
+        return run_script(argv[2], argv[3]);
+    if (argc < 4 || (argc - 1) % 3 != 0)
+        die("usage: driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...] | driver --script FMU_DIR SCRIPT");
+    /* before any FMU is loaded, and after the first is: no libpython (the guard of a pythonfmu FMU loads
+     * one only when it is instantiated, so this line also shows that nothing was preloaded) */
+    int py = libpython_mapped();
+    char ident[128], guid[128];
+    Api f;
+    library_close(load_fmu(argv[1], &f, ident, guid));
+    py |= libpython_mapped();
+    printf("libpython mapped into this process: %s\n", py < 0 ? "unknown" : py ? "YES" : "no");
+    if (py != 0)
+        die("expected a process without libpython");
+    long total = 0;
+    for (int i = 1; i + 2 < argc; i += 3)
+        total += run_vector(argv[i], argv[i + 1], argv[i + 2]);
+    py = libpython_mapped();
+    printf("libpython mapped after the runs: %s\n", py < 0 ? "unknown" : py ? "yes" : "no");
+    return total ? 1 : 0;
 }
