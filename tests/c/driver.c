@@ -1,7 +1,7 @@
 /* driver.c: runs a native FMU without Python, straight from its files.
  *
  *   driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...]
- *   driver --script FMU_DIR SCRIPT
+ *   driver --script FMU_DIR SCRIPT [FMU_DIR SCRIPT ...]
  *
  * FMU_DIR is an unzipped FMU (modelDescription.xml, binaries/linux64/<id>.so, or
  * binaries/win64/<id>.dll when the driver is built for Windows); IN_CSV and
@@ -692,10 +692,13 @@ static int run_script(const char *dir, const char *script)
 
 int main(int argc, char **argv)
 {
-    if (argc == 4 && strcmp(argv[1], "--script") == 0)
-        return run_script(argv[2], argv[3]);
+    if (argc >= 4 && argc % 2 == 0 && strcmp(argv[1], "--script") == 0) {
+        for (int i = 2; i + 1 < argc; i += 2)
+            run_script(argv[i], argv[i + 1]);
+        return 0;
+    }
     if (argc < 4 || (argc - 1) % 3 != 0)
-        die("usage: driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...] | driver --script FMU_DIR SCRIPT");
+        die("usage: driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...] | driver --script FMU_DIR SCRIPT ...");
     /* before any FMU is loaded, and after the first is: no libpython (the guard of a pythonfmu FMU loads
      * one only when it is instantiated, so this line also shows that nothing was preloaded) */
     int py = libpython_mapped();
