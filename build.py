@@ -70,16 +70,36 @@ def fmi_headers() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def compile_guard(out: Path) -> Path:
+def libpython_candidates() -> list[str]:
+    """The libpython of the Python that builds the FMUs: its absolute path, then its soname.
+
+    The guard loads the first it can when the host has no libpython (a C host); a Python
+    built without a shared library gives only the soname (the system's, same version).
+    """
+    import sysconfig
+
+    version = sysconfig.get_python_version()
+    soname = sysconfig.get_config_var("INSTSONAME") or ""
+    libdir = sysconfig.get_config_var("LIBDIR") or ""
+    if not (sysconfig.get_config_var("Py_ENABLE_SHARED") and ".so" in soname):
+        return [f"libpython{version}.so.1.0"]
+    return [str(Path(libdir) / soname), soname] if libdir else [soname]
+
+
+def compile_guard(out: Path, libpython: list[str] | None = None) -> Path:
     """The C guard that fronts every pythonfmu binary (fmu_src/common/guard.c)."""
+    import sysconfig
+
     out.parent.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))
     from fmu_src.common.description import LOG_CATEGORIES
 
     common = ROOT / "fmu_src" / "common"
     categories = ",".join(f'"{name}"' for name in LOG_CATEGORIES)
+    candidates = ",".join(f'"{c}"' for c in (libpython or libpython_candidates()))
     cmd = [
         "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11", f"-DADXL_LOG_CATEGORIES={categories}",
+        f"-DADXL_LIBPYTHON_CANDIDATES={candidates}", f'-DADXL_PYTHON_VERSION="{sysconfig.get_python_version()}"',
         f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
     ]
     subprocess.run(cmd, check=True)

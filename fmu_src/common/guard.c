@@ -42,6 +42,41 @@ static struct {
 
 static pthread_once_t inner_once = PTHREAD_ONCE_INIT;
 
+/* pythonfmu's library takes the Python C API from the process (it does not link libpython),
+ * so a host that is not Python itself must get a libpython first: the one named by the
+ * environment variable ADXL_FMU_LIBPYTHON if set, else the build's (build.py passes
+ * ADXL_LIBPYTHON_CANDIDATES: its absolute path, then its soname for the loader's search),
+ * loaded RTLD_GLOBAL so that pythonfmu's library binds to it.  0, or -1 with error[] set. */
+#ifndef ADXL_LIBPYTHON_CANDIDATES
+#define ADXL_LIBPYTHON_CANDIDATES "libpython3.so"
+#endif
+#ifndef ADXL_PYTHON_VERSION
+#define ADXL_PYTHON_VERSION "3"
+#endif
+static int ensure_libpython(char *error, size_t n)
+{
+    static const char *const candidates[] = {ADXL_LIBPYTHON_CANDIDATES};
+    const char *chosen = getenv("ADXL_FMU_LIBPYTHON");
+    char tried[768] = "";
+    size_t used = 0;
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized")) /* a Python host, or a libpython loaded before */
+        return 0;
+    for (size_t i = 0; i < (chosen && *chosen ? 1 : sizeof candidates / sizeof candidates[0]); i++) {
+        const char *name = chosen && *chosen ? chosen : candidates[i];
+        if (dlopen(name, RTLD_NOW | RTLD_GLOBAL))
+            return 0;
+        const char *why = dlerror();
+        int k = snprintf(tried + used, sizeof tried - used, "%s%s (%s)", used ? "; " : "", name, why ? why : "?");
+        if (k > 0)
+            used = used + (size_t)k < sizeof tried ? used + (size_t)k : sizeof tried - 1;
+    }
+    snprintf(error, n,
+             "guard: this FMU needs a libpython %s and the host has none loaded; tried %s%s: set ADXL_FMU_LIBPYTHON "
+             "to the path of a libpython%s shared library",
+             ADXL_PYTHON_VERSION, chosen && *chosen ? "ADXL_FMU_LIBPYTHON=" : "", tried, ADXL_PYTHON_VERSION);
+    return -1;
+}
+
 static void load_inner(void)
 {
     Dl_info info;
@@ -57,6 +92,8 @@ static void load_inner(void)
         return;
     }
     strcpy(dot, "_pythonfmu.so");
+    if (ensure_libpython(inner.error, sizeof inner.error) != 0)
+        return;
     inner.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!inner.handle) {
         snprintf(inner.error, sizeof inner.error, "guard: cannot load %s: %s", path, dlerror());
@@ -181,9 +218,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     pthread_once(&inner_once, load_inner);
     if (!functions || !functions->logger)
         return NULL;
-    if (!inner.handle) {
-        functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",
-                          inner.error);
+    if (!inner.handle) { /* the message as the format (hosts such as fmpy do not expand arguments), '%' doubled */
+        char escaped[2 * sizeof inner.error];
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal",
+                          adxl_escape_percent(inner.error, escaped, sizeof escaped));
         return NULL;
     }
     if (fmuType != fmi2CoSimulation) {

@@ -31,7 +31,8 @@ ROOT = Path(__file__).resolve().parents[2]
 NATIVE = ROOT / "build" / "native"
 COMMON = ROOT / "fmu_src" / "common"
 SOURCES = ("fmi2.c", "model.c")  # the compilation units, in SourceFiles
-HEADERS = ("fmi2_model.h", "fmi2_states.h", "fmi_front.h", "native_slave.h", "fp_exact.h", "rng.h")  # shipped beside them (+ model_vars.h)
+# shipped beside them (+ model_vars.h)
+HEADERS = ("fmi2_model.h", "fmi2_states.h", "fmi_front.h", "native_slave.h", "fp_exact.h", "rng.h")
 CFLAGS = (
     "-std=c11", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror",
     # bit-identical to Python: IEEE double arithmetic as written, no fused multiply-add
