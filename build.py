@@ -100,6 +100,7 @@ def compile_guard(out: Path, libpython: list[str] | None = None) -> Path:
     cmd = [
         "gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-std=c11", f"-DADXL_LOG_CATEGORIES={categories}",
         f"-DADXL_LIBPYTHON_CANDIDATES={candidates}", f'-DADXL_PYTHON_VERSION="{sysconfig.get_python_version()}"',
+        f'-DADXL_PYTHON_HOME="{sys.base_prefix}"',
         f"-I{fmi_headers()}", f"-I{common}", str(common / "guard.c"), "-o", str(out), "-ldl", "-lpthread", "-lm",
     ]
     subprocess.run(cmd, check=True)

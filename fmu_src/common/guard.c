@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <wchar.h>
 
 #include "fmi2Functions.h"
 #include "fmi2_states.h"
@@ -53,6 +54,28 @@ static pthread_once_t inner_once = PTHREAD_ONCE_INIT;
 #ifndef ADXL_PYTHON_VERSION
 #define ADXL_PYTHON_VERSION "3"
 #endif
+#ifndef ADXL_PYTHON_HOME
+#define ADXL_PYTHON_HOME ""
+#endif
+
+/* The build's libpython, loaded by its path, has its standard library under the build's prefix, which an
+ * embedded interpreter would not find: it looks where a `python3` on PATH points.  Tell it (unless the
+ * user did, with PYTHONHOME). */
+static void set_python_home(void *lib)
+{
+    static wchar_t *home;
+    void (*set_home)(const wchar_t *);
+    wchar_t *(*decode)(const char *, size_t *);
+    if (!*ADXL_PYTHON_HOME || getenv("PYTHONHOME"))
+        return;
+    *(void **)(&set_home) = dlsym(lib, "Py_SetPythonHome");
+    *(void **)(&decode) = dlsym(lib, "Py_DecodeLocale");
+    if (set_home && decode && (home = decode(ADXL_PYTHON_HOME, NULL)) != NULL)
+        set_home(home);
+    else
+        setenv("PYTHONHOME", ADXL_PYTHON_HOME, 0);
+}
+
 static int ensure_libpython(char *error, size_t n)
 {
     static const char *const candidates[] = {ADXL_LIBPYTHON_CANDIDATES};
@@ -63,8 +86,12 @@ static int ensure_libpython(char *error, size_t n)
         return 0;
     for (size_t i = 0; i < (chosen && *chosen ? 1 : sizeof candidates / sizeof candidates[0]); i++) {
         const char *name = chosen && *chosen ? chosen : candidates[i];
-        if (dlopen(name, RTLD_NOW | RTLD_GLOBAL))
+        void *lib = dlopen(name, RTLD_NOW | RTLD_GLOBAL);
+        if (lib) {
+            if (!(chosen && *chosen) && i == 0 && name[0] == '/')
+                set_python_home(lib);
             return 0;
+        }
         const char *why = dlerror();
         int k = snprintf(tried + used, sizeof tried - used, "%s%s (%s)", used ? "; " : "", name, why ? why : "?");
         if (k > 0)
