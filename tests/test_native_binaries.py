@@ -16,8 +16,8 @@ from pathlib import Path
 
 import lief
 import pytest
-
 from native_helpers import BUILD, MODELS, native, native_step
+
 from tools.build_steps import cross
 
 lief.logging.disable()
@@ -157,15 +157,10 @@ def _fused_instructions(text: bytes) -> list[int]:
     by element (scalar and vector): every instruction that rounds a*b+c once.
     """
     words = struct.unpack(f"<{len(text) // 4}I", text[: len(text) // 4 * 4])
-    fused = []
-    for w in words:
-        if (w >> 24) == 0x1F:
-            fused.append(w)
-        elif (w & 0x9FA0FC00) in (0x0E20CC00, 0x0EA0CC00):  # FMLA / FMLS (vector)
-            fused.append(w)
-        elif (w & 0xDF80B400) in (0x0F801000, 0x0F805000, 0x5F801000, 0x5F805000):  # FMLA / FMLS (by element)
-            fused.append(w)
-    return fused
+    scalar = [w for w in words if (w >> 24) == 0x1F]
+    vector = [w for w in words if (w & 0x9FA0FC00) in (0x0E20CC00, 0x0EA0CC00)]  # FMLA / FMLS (vector)
+    by_element = [w for w in words if (w & 0xDF80B400) in (0x0F801000, 0x0F805000, 0x5F801000, 0x5F805000)]
+    return scalar + vector + by_element
 
 
 def _arm64_text(path: Path) -> bytes:

@@ -19,8 +19,14 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
-from c_host_helpers import ERROR_SCRIPTS, build_linux_driver, build_windows_driver, summaries, unzip, vector_args
+from c_host_helpers import (
+    ERROR_SCRIPTS,
+    build_linux_driver,
+    build_windows_driver,
+    summaries,
+    unzip,
+    vector_args,
+)
 from native_helpers import MODELS, all_vector_ids, have, native
 from wine_helpers import require_wine
 from wine_helpers import run as run_under_wine
@@ -50,7 +56,7 @@ def fmu_dirs(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def vector_runs(drivers, fmu_dirs, tmp_path_factory) -> dict[str, subprocess.CompletedProcess]:
     args = vector_args(fmu_dirs, MODELS)
-    linux = subprocess.run([str(drivers["linux64"]), *args], capture_output=True, text=True, timeout=300)
+    linux = subprocess.run([str(drivers["linux64"]), *args], capture_output=True, text=True, timeout=300, check=False)
     wine = run_under_wine([drivers["win64"], *args], timeout=600, cwd=tmp_path_factory.mktemp("cwd"))
     return {"linux64": linux, "win64": wine}
 
@@ -82,7 +88,7 @@ def test_error_cases_read_the_same_on_win64(drivers, fmu_dirs, tmp_path):
     args = ["--script"]
     for model in MODELS:
         args += [str(fmu_dirs[model]), str(ERROR_SCRIPTS / f"{model}.txt")]
-    linux = subprocess.run([str(drivers["linux64"]), *args], capture_output=True, text=True, timeout=120)
+    linux = subprocess.run([str(drivers["linux64"]), *args], capture_output=True, text=True, timeout=120, check=False)
     wine = run_under_wine([drivers["win64"], *args], timeout=300, cwd=tmp_path)
     assert linux.returncode == 0, linux.stderr[-2000:]
     assert wine.returncode == 0, wine.stderr[-2000:]

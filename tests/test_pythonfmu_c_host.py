@@ -13,7 +13,6 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from c_host_helpers import build_linux_driver, summaries, unzip, vector_args
 from native_helpers import ROOT, have, pythonfmu
 
@@ -34,7 +33,7 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 
 def _run(argv, env=None):
-    return subprocess.run([str(a) for a in argv], capture_output=True, text=True, timeout=300, env=env or {})
+    return subprocess.run([str(a) for a in argv], capture_output=True, text=True, timeout=300, env=env or {}, check=False)
 
 
 def test_c_host_with_empty_environment_gets_the_native_outputs(driver, fmu_dir):
