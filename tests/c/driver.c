@@ -2,6 +2,7 @@
  *
  *   driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...]
  *   driver --script FMU_DIR SCRIPT [FMU_DIR SCRIPT ...]
+ *   driver --record RESULT_CSV FMU_DIR IN_CSV OUT_CSV
  *
  * FMU_DIR is an unzipped FMU (modelDescription.xml, binaries/linux64/<id>.so, or
  * binaries/win64/<id>.dll when the driver is built for Windows); IN_CSV and
@@ -14,6 +15,7 @@
  * Several vectors run one after the other in one process (Wine starts slowly).
  * With --script it runs the calls of SCRIPT (see run_script) and prints every
  * call's status and every message the FMU logs, to be compared across platforms.
+ * With --record it also writes the first instance's outputs to RESULT_CSV (%.17g, exact).
  * Exit status: 0 all equal, 1 a difference, 2 a usage, file or FMI error.
  */
 #define _GNU_SOURCE
@@ -352,10 +354,24 @@ static void note_difference(double got, double want)
         worst_ulps = u;
 }
 
+static FILE *record; /* --record: the first instance's outputs go here too, as CSV (time first) */
+
 /* Outputs after step `row` (row 0: after initialisation) against the vector, bit for bit. */
 static void compare(const Api *f, fmi2Component c, const Vector *vec, int row, double t, const char *who)
 {
     const double *want = vec->expected + (size_t)row * (size_t)(1 + vec->outs.n);
+    if (record && strcmp(who, "driver0") == 0) {
+        if (row == 0) {
+            fprintf(record, "time");
+            for (int i = 0; i < vec->outs.n; i++)
+                fprintf(record, ",%s", vec->outs.var[i]->name);
+            fprintf(record, "\n");
+        }
+        fprintf(record, "%.17g", t);
+        for (int i = 0; i < vec->outs.n; i++)
+            fprintf(record, ",%.17g", get_value(f, c, vec->outs.var[i]));
+        fprintf(record, "\n");
+    }
     if (memcmp(&t, &want[0], sizeof t) != 0) {
         if (differences < 10)
             fprintf(stderr, "%s row %d: time %.17g, expected %.17g\n", who, row, t, want[0]);
@@ -696,6 +712,13 @@ int main(int argc, char **argv)
         for (int i = 2; i + 1 < argc; i += 2)
             run_script(argv[i], argv[i + 1]);
         return 0;
+    }
+    if (argc == 6 && strcmp(argv[1], "--record") == 0) {
+        if (!(record = fopen(argv[2], "w")))
+            die("cannot write %s", argv[2]);
+        long d = run_vector(argv[3], argv[4], argv[5]);
+        fclose(record);
+        return d ? 1 : 0;
     }
     if (argc < 4 || (argc - 1) % 3 != 0)
         die("usage: driver FMU_DIR IN_CSV OUT_CSV [FMU_DIR IN_CSV OUT_CSV ...] | driver --script FMU_DIR SCRIPT ...");
