@@ -74,9 +74,10 @@ def macho_slices(path: Path) -> list[dict]:
     for b in fat:
         dylibs = [c.name for c in b.commands if c.command == lief.MachO.LoadCommand.TYPE.LOAD_DYLIB]
         ids = [c.name for c in b.commands if c.command == lief.MachO.LoadCommand.TYPE.ID_DYLIB]
+        signed = any(c.command == lief.MachO.LoadCommand.TYPE.CODE_SIGNATURE for c in b.commands)
         out.append({
             "cpu": b.header.cpu_type, "filetype": b.header.file_type, "exports": {s.name for s in b.exported_symbols},
-            "libraries": dylibs, "minos": list(b.build_version.minos), "id": ids,
+            "libraries": dylibs, "minos": list(b.build_version.minos), "id": ids, "signed": signed,
             "text": bytes(b.get_section("__text").content),
         })
     return out
@@ -121,6 +122,8 @@ def test_darwin64_is_universal_x86_64_and_arm64_with_libsystem_only(model, tmp_p
         assert s["libraries"] == sorted(MACOS_LIBS), s["libraries"]
         assert s["minos"] == [11, 0, 0]  # macOS 11, the first with arm64: not only the newest macOS
         assert s["id"] == [f"@rpath/{model}.dylib"]
+    # macOS on arm64 loads only signed code: the linker's ad-hoc signature, kept by the merge (it covers the slice)
+    assert [s["signed"] for s in slices if s["cpu"] == lief.MachO.Header.CPU_TYPE.ARM64] == [True]
 
 
 def test_native_ssp_carries_the_same_binaries():
