@@ -192,3 +192,17 @@ def test_fused_multiply_add_would_be_seen_on_arm64(tmp_path):
                             includes=step.includes(package, gen), flags=["-ffp-contract=fast"])
     text = macho_slices(fused)[0]["text"]
     assert len(_fused_instructions(text)) > 0
+
+
+def test_aarch64_linux_build_has_no_fused_multiply_add(tmp_path):
+    """The FMI 3.0 aarch64-linux target (cross.py's, with its flags) keeps the arithmetic unfused too."""
+    step = native_step()
+    package = step.native_models()["Accelerometer"]
+    gen = BUILD / "native" / "gen" / "Accelerometer"
+    lib = cross.build_library(cross.FMI3_PLATFORMS["aarch64-linux"], step.compilation_units(package),
+                              tmp_path / "Accelerometer.so", includes=step.includes(package, gen), libs=["m"])
+    elf = lief.ELF.parse(str(lib))
+    assert elf.header.machine_type == lief.ELF.ARCH.AARCH64
+    text = bytes(elf.get_section(".text").content)
+    assert len(text) > 4000
+    assert _fused_instructions(text) == []

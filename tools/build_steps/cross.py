@@ -15,9 +15,12 @@ API (all paths are pathlib.Path):
         x86_64-windows, x86_64-darwin, aarch64-darwin.
     compile_c(triple, sources, out, includes=(), defines=(), flags=(), libs=(), shared=True) -> Path
         one zig cc run: `sources` -> a shared library (or, shared=False, an executable) `out`
-        for `triple`.  Always with EXACT_FP_FLAGS (IEEE arithmetic as written, no fused
-        multiply-add on any target) and hidden visibility (only what the FMI headers mark
-        FMI2_Export / FMI3_Export leaves the library); `defines` are NAME or NAME=VALUE.
+        for `triple`.  Always with BASE_FLAGS: -std=c11 -O2 -Wall -Wextra -Werror,
+        EXACT_FP_FLAGS (IEEE arithmetic as written, no fused multiply-add on any target)
+        and hidden visibility (only what the FMI headers mark FMI2_Export / FMI3_Export
+        leaves the library); `flags` come after them (and so win); `defines` are NAME or
+        NAME=VALUE; a macOS library's install name is @rpath/<out's file name>.  Raises
+        CrossError (the command and the compiler's output) when zig cc fails.
     build_library(platform, sources, out, **same keywords) -> Path
         the binary of a Platform: one compile_c per triple, slices merged by merge_universal.
     merge_universal(slices, out) -> Path
