@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fmu_src.common.variables import G_N
 from harness import montecarlo as mc
 from harness import scenario, tolerances
 from harness.__main__ import main
@@ -21,7 +22,6 @@ from harness.gravity import normal_gravity
 N = 8  # instances: keep the clusters' work small
 DURATION = 1.0
 RATE = 100.0
-G_N = 9.80665
 
 
 def setup(preset="ADXL335_typical", orientation="z-up", duration=DURATION) -> mc.Setup:
@@ -188,11 +188,9 @@ def test_compare_band_montecarlo(tmp_path, capsys):
     with logfile.Writer(log, {"device": "ADXL335", "supply": 3.0, "orientation": "x-up"}) as w:
         for t, x, y, z in zip(series["time"], series["x_counts"], series["y_counts"], series["z_counts"]):
             w.row(t, x, y, z)
-    try:
-        assert main(["compare", str(log), "--band", "montecarlo", "--duration", "1", "--json",
-                     "--mc-n", str(N), "--mc-workers", "1"]) == 0
-    finally:
-        mc.close_band_client()
+    # compare closes the cluster it started for the band when it is done
+    assert main(["compare", str(log), "--band", "montecarlo", "--duration", "1", "--json",
+                 "--mc-n", str(N), "--mc-workers", "1"]) == 0
     d = json.loads(capsys.readouterr().out)
     g = d["groups"][0]
     band = g["band"]

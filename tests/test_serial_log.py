@@ -18,7 +18,7 @@ from typing import Optional
 import pytest
 import serial
 
-from harness import emulate, logfile, orientations, serial_log
+from harness import emulate, log_settings, logfile, orientations, serial_log
 
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = [sys.executable, "-m", "harness"]
@@ -269,8 +269,6 @@ def test_emulate_log_compare_the_logged_means_are_the_simulated_ones(tmp_path, e
     """The emulator streams the bench of a scenario from sample 0 (the UNO resets on
     open); `compare` runs the model for the log's metadata (device -> preset,
     supply, ADC) over the same 200 samples with the same seed: the same means."""
-    if not (ROOT / "harness" / "verbs" / "compare.py").exists():
-        pytest.skip("the compare verb is not in this tree")
     emu = emulator("--speed", "10", "--boot-delay", "0.2", "--preset", "ADXL335_typical", "--supply", "3.0",
                    "--orientation", "z-up", "--seed", "1")
     out = tmp_path / "log.csv"
@@ -474,18 +472,16 @@ def test_a_device_that_names_no_preset_is_kept_with_a_warning(tmp_path, emulator
 
 
 def test_the_device_names_are_the_ones_compare_maps_to_a_preset(tmp_path):
-    """serial_log.device_preset reads `device` as compare does (compare.settings_for)."""
-    if not (ROOT / "harness" / "compare.py").exists():
-        pytest.skip("compare is not in this tree")
+    """log_settings.device_preset reads `device` as compare does (compare.settings_for)."""
     from harness import compare
 
-    names = serial_log.known_devices()
+    names = log_settings.known_devices()
     assert "ADXL335" in names and "ADXL335_typical" in names
     for device in names + ["adxl335", "my board", "ADXL"]:
         p = tmp_path / "d.csv"
         with logfile.Writer(p, {"device": device}) as w:
             w.row(0.0, 1, 2, 3)
         st = compare.settings_for(logfile.read(p))
-        mine = serial_log.device_preset(device)
+        mine = log_settings.device_preset(device)
         assert (st.preset if st.sources["preset"].startswith("log metadata") else None) == mine, device
         assert (mine is not None) == (device in names)
