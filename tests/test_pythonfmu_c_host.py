@@ -48,6 +48,19 @@ def test_c_host_with_empty_environment_gets_the_native_outputs(driver, fmu_dir):
     assert all(d == (0, 0) for d in got.values()), got
 
 
+def test_the_three_pythonfmu_fmus_share_one_libpython_in_a_c_host(driver, tmp_path):
+    """The first guard loads libpython, the others find it there; unloaded and loaded again, all still run."""
+    dirs = {m: unzip(pythonfmu(m), tmp_path / m) for m in ("Accelerometer", "GravitySource", "ArduinoADC")}
+    per_model = {m: vector_args(dirs, [m]) for m in dirs}
+    first = {m: args[:3] for m, args in per_model.items()}
+    argv = [*first["Accelerometer"], *first["GravitySource"], *first["ArduinoADC"], *per_model["Accelerometer"][3:6]]
+    r = _run([driver, *argv])
+    assert r.returncode == 0, r.stdout + r.stderr[-3000:]
+    got = summaries(r.stdout)
+    assert len(got) == 4 and {m for m, _ in got} == set(dirs)
+    assert all(d == (0, 0) for d in got.values()), got
+
+
 def test_no_libpython_found_fails_instantiate_naming_what_was_tried(driver, fmu_dir, tmp_path):
     r = _run([driver, fmu_dir, *vector_args({"Accelerometer": fmu_dir}, ["Accelerometer"])[1:3]],
              env={"ADXL_FMU_LIBPYTHON": str(tmp_path / "libpython-none.so")})
