@@ -8,7 +8,7 @@ test module runs one process for all its cases where it can.  The prefix lives i
 build/wine/prefix (made on first use, kept between runs; WINEPREFIX overrides); WINEDEBUG=-all
 keeps Wine's own chatter out of the output.  Paths are passed as Unix paths: Wine maps them
 (drive Z: is the root).  `require_wine()` skips the calling test, naming the Debian package,
-when Wine is absent.
+when Wine is absent (tests/system_packages.py: a failure where CI requires every package).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import subprocess
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-import pytest
+from system_packages import need
 
 ROOT = Path(__file__).resolve().parent.parent
 PREFIX = ROOT / "build" / "wine" / "prefix"
@@ -37,11 +37,10 @@ def wine() -> str | None:
 
 
 def require_wine() -> str:
-    """The Wine loader; skips the test (naming the Debian package to install) when there is none."""
+    """The Wine loader; skips the test naming the Debian package (fails where CI requires it) when there is none."""
     loader = wine()
-    if loader is None:
-        pytest.skip(f"Wine is not installed: apt-get install {DEBIAN_PACKAGE} (Debian) to run the win64 binaries")
-    return loader
+    need(DEBIAN_PACKAGE, loader is not None)
+    return loader or ""
 
 
 def environment(prefix: Path | None = None) -> dict[str, str]:
