@@ -1,5 +1,8 @@
 """What the native FMUs ship for each platform, read from the binaries themselves (lief).
 
+lief runs in a process of its own (tests/binary_facts.py, one run for all the files of a
+module), never in the pytest process, which also hosts the FMUs.
+
 Every native FMU (also those inside build/native/KyivBench.ssp) holds linux64 (gcc),
 win64 and darwin64 (zig cc, tools/build_steps/cross.py; darwin64 one universal file with
 an x86_64 and an arm64 slice).  Each exports exactly the FMI 2.0 co-simulation functions,
@@ -9,18 +12,18 @@ baseline CPU, which has no FMA instructions), and the Mach-O merge is checked on
 """
 from __future__ import annotations
 
+import json
 import re
 import struct
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
-import lief
 import pytest
-from native_helpers import BUILD, MODELS, native, native_step
+from native_helpers import BUILD, MODELS, ROOT, native, native_step
 
 from tools.build_steps import cross
-
-lief.logging.disable()
 
 # FMI 2.0.4, section 2.1 (common) and 4.2 (co-simulation): every function a CS FMU exports
 FMI2_CS_FUNCTIONS = {
@@ -56,31 +59,25 @@ def _windows_lib_allowed(name: str) -> bool:
     return n in ("kernel32.dll", "msvcrt.dll") or re.fullmatch(r"api-ms-win-crt-[a-z]+-l1-1-0\.dll", n) is not None
 
 
-def elf_exports(path: Path) -> tuple[set[str], list[str], object]:
-    elf = lief.ELF.parse(str(path))
-    exported = {s.name for s in elf.dynamic_symbols if s.exported}
-    return exported, list(elf.libraries), elf.header.machine_type
+def read_facts(paths: list[Path]) -> dict[str, dict]:
+    """tests/binary_facts.py over `paths` (one process): file -> what lief reads in it."""
+    r = subprocess.run([sys.executable, str(ROOT / "tests" / "binary_facts.py"), *map(str, paths)],
+                       capture_output=True, text=True, timeout=300, check=False)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout)
 
 
-def pe_exports(path: Path) -> tuple[set[str], list[str], object]:
-    pe = lief.PE.parse(str(path))
-    return {e.name for e in pe.get_export().entries}, [lib.name for lib in pe.imports], pe.header.machine
-
-
-def macho_slices(path: Path) -> list[dict]:
-    """What each slice of a (fat) Mach-O file holds, read while lief's FatBinary is alive."""
-    fat = lief.MachO.parse(str(path))
-    out = []
-    for b in fat:
-        dylibs = [c.name for c in b.commands if c.command == lief.MachO.LoadCommand.TYPE.LOAD_DYLIB]
-        ids = [c.name for c in b.commands if c.command == lief.MachO.LoadCommand.TYPE.ID_DYLIB]
-        signed = any(c.command == lief.MachO.LoadCommand.TYPE.CODE_SIGNATURE for c in b.commands)
-        out.append({
-            "cpu": b.header.cpu_type, "filetype": b.header.file_type, "exports": {s.name for s in b.exported_symbols},
-            "libraries": dylibs, "minos": list(b.build_version.minos), "id": ids, "signed": signed,
-            "text": bytes(b.get_section("__text").content),
-        })
-    return out
+@pytest.fixture(scope="module")
+def facts(tmp_path_factory) -> dict[tuple[str, str], dict]:
+    """(model, platform) -> the facts of its binary, all read in one run."""
+    root = tmp_path_factory.mktemp("binaries")
+    files = {}
+    for model in MODELS:
+        for platform, p in PLATFORM_FILES.items():
+            (root / platform).mkdir(exist_ok=True)
+            files[(model, platform)] = _write(root / platform, p.binary(model), _binaries(native(model))[p.binary(model)])
+    read = read_facts(list(files.values()))
+    return {key: read[str(path)] for key, path in files.items()}
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -90,40 +87,40 @@ def test_each_native_fmu_holds_the_three_platforms(model):
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_linux64_exports_fmi2_only_and_needs_glibc_only(model, tmp_path):
-    path = _write(tmp_path, f"{model}.so", _binaries(native(model))[f"binaries/linux64/{model}.so"])
-    exported, libs, machine = elf_exports(path)
-    assert exported == FMI2_CS_FUNCTIONS
-    assert set(libs) <= LINUX_LIBS, libs
-    assert machine == lief.ELF.ARCH.X86_64
+def test_linux64_exports_fmi2_only_and_needs_glibc_only(model, facts):
+    f = facts[(model, "linux64")]
+    assert f["format"] == "elf"
+    assert set(f["exports"]) == FMI2_CS_FUNCTIONS
+    assert set(f["libraries"]) <= LINUX_LIBS, f["libraries"]
+    assert f["machine"] == "ARCH.X86_64"
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_win64_exports_what_linux64_does_and_imports_only_the_c_runtime(model, tmp_path):
-    path = _write(tmp_path, f"{model}.dll", _binaries(native(model))[f"binaries/win64/{model}.dll"])
-    exported, libs, machine = pe_exports(path)
-    assert exported == FMI2_CS_FUNCTIONS
-    assert machine == lief.PE.Header.MACHINE_TYPES.AMD64
+def test_win64_exports_what_linux64_does_and_imports_only_the_c_runtime(model, facts):
+    f = facts[(model, "win64")]
+    libs = f["libraries"]
+    assert f["format"] == "pe"
+    assert set(f["exports"]) == FMI2_CS_FUNCTIONS == set(facts[(model, "linux64")]["exports"])
+    assert f["machine"] == "MACHINE_TYPES.AMD64"
     assert "KERNEL32.dll".lower() in {lib.lower() for lib in libs}
     assert all(_windows_lib_allowed(lib) for lib in libs), libs
     assert not [lib for lib in libs if "gcc" in lib.lower() or "pthread" in lib.lower()]
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_darwin64_is_universal_x86_64_and_arm64_with_libsystem_only(model, tmp_path):
-    path = _write(tmp_path, f"{model}.dylib", _binaries(native(model))[f"binaries/darwin64/{model}.dylib"])
-    assert struct.unpack(">I", path.read_bytes()[:4])[0] == cross.FAT_MAGIC
-    slices = macho_slices(path)
-    assert sorted(str(s["cpu"]) for s in slices) == sorted(
-        str(c) for c in (lief.MachO.Header.CPU_TYPE.X86_64, lief.MachO.Header.CPU_TYPE.ARM64))
+def test_darwin64_is_universal_x86_64_and_arm64_with_libsystem_only(model, facts):
+    fat = _binaries(native(model))[f"binaries/darwin64/{model}.dylib"]
+    assert struct.unpack(">I", fat[:4])[0] == cross.FAT_MAGIC
+    slices = facts[(model, "darwin64")]["slices"]
+    assert sorted(s["cpu"] for s in slices) == ["CPU_TYPE.ARM64", "CPU_TYPE.X86_64"]
     for s in slices:
-        assert s["filetype"] == lief.MachO.Header.FILE_TYPE.DYLIB
-        assert s["exports"] - MACHO_LINKER_SYMBOLS == {"_" + f for f in FMI2_CS_FUNCTIONS}, s["cpu"]
+        assert s["filetype"] == "FILE_TYPE.DYLIB"
+        assert set(s["exports"]) - MACHO_LINKER_SYMBOLS == {"_" + f for f in FMI2_CS_FUNCTIONS}, s["cpu"]
         assert s["libraries"] == sorted(MACOS_LIBS), s["libraries"]
         assert s["minos"] == [11, 0, 0]  # macOS 11, the first with arm64: not only the newest macOS
         assert s["id"] == [f"@rpath/{model}.dylib"]
     # macOS on arm64 loads only signed code: the linker's ad-hoc signature, kept by the merge (it covers the slice)
-    assert [s["signed"] for s in slices if s["cpu"] == lief.MachO.Header.CPU_TYPE.ARM64] == [True]
+    assert [s["signed"] for s in slices if s["cpu"] == "CPU_TYPE.ARM64"] == [True]
 
 
 def test_native_ssp_carries_the_same_binaries():
@@ -166,17 +163,13 @@ def _fused_instructions(text: bytes) -> list[int]:
     return scalar + vector + by_element
 
 
-def _arm64_text(path: Path) -> bytes:
-    for s in macho_slices(path):
-        if s["cpu"] == lief.MachO.Header.CPU_TYPE.ARM64:
-            return s["text"]
-    raise AssertionError(f"{path} has no arm64 slice")
+def _arm64_text(slices: list[dict]) -> bytes:
+    return bytes.fromhex(next(s["text"] for s in slices if s["cpu"] == "CPU_TYPE.ARM64"))
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_arm64_slice_has_no_fused_multiply_add(model, tmp_path):
-    path = _write(tmp_path, f"{model}.dylib", _binaries(native(model))[f"binaries/darwin64/{model}.dylib"])
-    text = _arm64_text(path)
+def test_arm64_slice_has_no_fused_multiply_add(model, facts):
+    text = _arm64_text(facts[(model, "darwin64")]["slices"])
     assert len(text) > 4000  # the model's code is there
     assert _fused_instructions(text) == []
 
@@ -190,8 +183,7 @@ def test_fused_multiply_add_would_be_seen_on_arm64(tmp_path):
     src.write_text(re.sub(r'#include "fp_exact.h"', "", (step.ROOT / "fmu_src" / package / "model.c").read_text()))
     fused = cross.compile_c(cross.MACOS_AARCH64, [step.COMMON / "fmi2.c", src], tmp_path / "fused.dylib",
                             includes=step.includes(package, gen), flags=["-ffp-contract=fast"])
-    text = macho_slices(fused)[0]["text"]
-    assert len(_fused_instructions(text)) > 0
+    assert len(_fused_instructions(_arm64_text(read_facts([fused])[str(fused)]["slices"]))) > 0
 
 
 def test_aarch64_linux_build_has_no_fused_multiply_add(tmp_path):
@@ -201,8 +193,8 @@ def test_aarch64_linux_build_has_no_fused_multiply_add(tmp_path):
     gen = BUILD / "native" / "gen" / "Accelerometer"
     lib = cross.build_library(cross.FMI3_PLATFORMS["aarch64-linux"], step.compilation_units(package),
                               tmp_path / "Accelerometer.so", includes=step.includes(package, gen), libs=["m"])
-    elf = lief.ELF.parse(str(lib))
-    assert elf.header.machine_type == lief.ELF.ARCH.AARCH64
-    text = bytes(elf.get_section(".text").content)
+    f = read_facts([lib])[str(lib)]
+    assert f["machine"] == "ARCH.AARCH64"
+    text = bytes.fromhex(f["text"])
     assert len(text) > 4000
     assert _fused_instructions(text) == []
