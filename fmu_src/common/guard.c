@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <wchar.h>
 
 #include "fmi2Functions.h"
 #include "fmi2_states.h"
@@ -42,6 +43,67 @@ static struct {
 
 static pthread_once_t inner_once = PTHREAD_ONCE_INIT;
 
+/* pythonfmu's library takes the Python C API from the process (it does not link libpython),
+ * so a host that is not Python itself must get a libpython first: the one named by the
+ * environment variable ADXL_FMU_LIBPYTHON if set, else the build's (build.py passes
+ * ADXL_LIBPYTHON_CANDIDATES: its absolute path, then its soname for the loader's search),
+ * loaded RTLD_GLOBAL so that pythonfmu's library binds to it.  0, or -1 with error[] set. */
+#ifndef ADXL_LIBPYTHON_CANDIDATES
+#define ADXL_LIBPYTHON_CANDIDATES "libpython3.so"
+#endif
+#ifndef ADXL_PYTHON_VERSION
+#define ADXL_PYTHON_VERSION "3"
+#endif
+#ifndef ADXL_PYTHON_HOME
+#define ADXL_PYTHON_HOME ""
+#endif
+
+/* The build's libpython, loaded by its path, has its standard library under the build's prefix, which an
+ * embedded interpreter would not find: it looks where a `python3` on PATH points.  Tell it (unless the
+ * user did, with PYTHONHOME). */
+static void set_python_home(void *lib)
+{
+    static wchar_t *home;
+    void (*set_home)(const wchar_t *);
+    wchar_t *(*decode)(const char *, size_t *);
+    if (!*ADXL_PYTHON_HOME || getenv("PYTHONHOME"))
+        return;
+    *(void **)(&set_home) = dlsym(lib, "Py_SetPythonHome");
+    *(void **)(&decode) = dlsym(lib, "Py_DecodeLocale");
+    if (set_home && decode && (home = decode(ADXL_PYTHON_HOME, NULL)) != NULL)
+        set_home(home);
+    else
+        setenv("PYTHONHOME", ADXL_PYTHON_HOME, 0);
+}
+
+static int ensure_libpython(char *error, size_t n)
+{
+    static const char *const candidates[] = {ADXL_LIBPYTHON_CANDIDATES};
+    const char *chosen = getenv("ADXL_FMU_LIBPYTHON");
+    char tried[768] = "";
+    size_t used = 0;
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized")) /* a Python host, or a libpython loaded before */
+        return 0;
+    for (size_t i = 0; i < (chosen && *chosen ? 1 : sizeof candidates / sizeof candidates[0]); i++) {
+        const char *name = chosen && *chosen ? chosen : candidates[i];
+        void *lib = dlopen(name, RTLD_NOW | RTLD_GLOBAL);
+        if (lib) {
+            if (!(chosen && *chosen) && i == 0 && name[0] == '/')
+                set_python_home(lib);
+            return 0;
+        }
+        const char *why = dlerror();
+        int k = snprintf(tried + used, sizeof tried - used, "%s%s (%s)", used ? "; " : "", name, why ? why : "?");
+        if (k > 0)
+            used = used + (size_t)k < sizeof tried ? used + (size_t)k : sizeof tried - 1;
+    }
+    snprintf(error, n,
+             "guard: this FMU needs a libpython %s and the host has none loaded; tried %s%s: set ADXL_FMU_LIBPYTHON "
+             "to the path of a libpython%s shared library",
+             ADXL_PYTHON_VERSION, chosen && *chosen ? "ADXL_FMU_LIBPYTHON=" : "", tried, ADXL_PYTHON_VERSION);
+    return -1;
+}
+
 static void load_inner(void)
 {
     Dl_info info;
@@ -57,6 +119,8 @@ static void load_inner(void)
         return;
     }
     strcpy(dot, "_pythonfmu.so");
+    if (ensure_libpython(inner.error, sizeof inner.error) != 0)
+        return;
     inner.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!inner.handle) {
         snprintf(inner.error, sizeof inner.error, "guard: cannot load %s: %s", path, dlerror());
@@ -204,12 +268,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
     Guard *g;
-    char why[1200], escaped[2400];
+    char why[1200], escaped[2 * sizeof inner.error > 2400 ? 2 * sizeof inner.error : 2400];
     const char *name = instanceName ? instanceName : "";
     pthread_once(&inner_once, load_inner);
     if (!functions || !functions->logger)
         return NULL;
-    /* the message goes as the logger's format itself, every '%' doubled (fmi_front.h) */
+    /* the message as the logger's format itself (hosts such as fmpy do not expand arguments), every '%' doubled */
     if (!inner.handle) {
         functions->logger(functions->componentEnvironment, name, fmi2Fatal, "logStatusFatal",
                           adxl_escape_percent(inner.error, escaped, sizeof escaped));
