@@ -1,6 +1,6 @@
 """The win64 binaries run for real: the C driver built for Windows (zig cc) under Wine.
 
-One Wine process runs all 27 shared vectors against the win64 DLLs of the native FMUs
+One Wine process runs every shared vector against the win64 DLLs of the native FMUs
 (two instances side by side, a serialized state replayed), another runs the error scripts
 of tests/c/errors/; the Linux driver does the same against the linux64 binaries, and the
 two must agree: every output bit for bit, every call's status and every logged message.
@@ -65,7 +65,7 @@ def test_every_vector_runs_on_both(vector_runs):
     for platform, r in vector_runs.items():
         got = summaries(r.stdout)
         assert set(got) == set(all_vector_ids()), f"{platform}: {r.stdout[-1500:]}{r.stderr[-1500:]}"
-        assert len(got) == 27
+        assert len(got) >= 27  # the 27 of issue 6 and those added since
         assert "libpython mapped into this process: no" in r.stdout.replace("\r\n", "\n")
 
 
