@@ -42,6 +42,9 @@ from pathlib import Path
 from typing import Mapping, Optional, Union
 
 import numpy as np
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import Parameter, ParameterSet
+from tqdm import tqdm
 
 from . import presets, ssp_pack
 from .errors import UserError
@@ -186,8 +189,6 @@ class Chain:
         rows = []
         bar = None
         if progress:
-            from tqdm import tqdm
-
             bar = tqdm(total=n, unit="sample", desc="bench")
         h = self.h
         try:
@@ -303,15 +304,12 @@ def run_ssp_fmpy(
     fmpy reads parameter bindings but does not apply them, so they are passed
     as its `parameter_set`.  Samples at t = h .. N h (see the module doc).
     """
-    from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import Parameter, ParameterSet
-
     ssp_path = Path(ssp_path)
     n = _steps(stop_time, 1.0 / step)
     values = bound_values(ssp_path)
     for name, v in _overrides(ssp_path, parameter_sets).items():
         values.setdefault(name, {}).update(v)
-    ps = ParameterSet(name="harness.bench")
+    ps = ParameterSet(name="harness.chain")
     for comp, vals in values.items():
         for k, v in vals.items():
             ps.parameters.append(Parameter(name=f"{comp}.{k}", value=v))  # typed: fmpy's Boolean test is value != 0
@@ -354,7 +352,7 @@ def run_ssp_libcosim(
         job = {"ssp": str(ssp_path), "overrides": overrides, "stop_time": stop_time, "step": step, "out": str(out)}
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
         proc = subprocess.run(
-            [sys.executable, "-c", "from harness.bench import _libcosim_child; _libcosim_child()"],
+            [sys.executable, "-c", "from harness.chain import _libcosim_child; _libcosim_child()"],
             input=json.dumps(job), capture_output=True, text=True, cwd=ROOT, env=env,
         )
         if proc.returncode != 0 or not out.exists():
@@ -377,6 +375,8 @@ def _libcosim_child() -> None:
 
 
 def _libcosim_here(ssp_path: Path, overrides: dict, stop_time: float, step: float) -> dict[str, np.ndarray]:
+    # libcosim is loaded only here, in the child process of run_ssp_libcosim: it throws in its own
+    # worker threads on an FMU error, which must not end the harness's process
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
