@@ -46,7 +46,7 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet
 from tqdm import tqdm
 
-from . import presets, ssp_pack
+from . import presets, ssp_pack, stepping
 from .errors import UserError
 from .fmu import FmuError, Instance, fmu_path
 
@@ -112,11 +112,16 @@ def _chain_order() -> list[str]:
 class Chain:
     """The three FMUs wired as ssp/SystemStructure.ssd says, stepped together.
 
-    `samples(n)` returns the next n samples (the first call starts with the
-    initial point), so a caller can run the bench in pieces with the FMU states
-    going on between them (the emulator does); `simulate` takes them all at once.
-    Each values argument holds start values by variable name (parameters and
-    unconnected inputs such as supply_voltage), a Preset or a preset name.
+    `tables(n)` returns the next n samples as two column tables, the Real outputs
+    and the Integer ones (a row per output, a column per sample; the first call
+    starts with the initial point), so a caller can run
+    the bench in pieces with the FMU states going on between them (the emulator
+    does); `samples(n)` gives them as one float table in the order of `names`;
+    `simulate` takes them all at once.  Each values argument holds start values by
+    variable name (parameters and unconnected inputs such as supply_voltage), a
+    Preset or a preset name.  `engine` picks the stepping loop (harness.stepping:
+    "compiled", "python" or "plain"; all give the same numbers); "auto" takes the
+    fastest one available.
     """
 
     def __init__(
@@ -127,6 +132,7 @@ class Chain:
         rate: float,
         native: bool = False,
         accelerometer_fmu: Optional[Union[str, Path]] = None,
+        engine: str = "auto",
     ) -> None:
         if not (math.isfinite(rate) and rate > 0):
             raise UserError(f"rate {rate} Hz: expected a positive number")
@@ -173,7 +179,18 @@ class Chain:
             (nd, nd.inst.raw, [nd.inst.vr(x) for x in nd.real_out], [nd.inst.vr(x) for x in nd.int_out]) for nd in chain
         ]
         self._latest: dict[str, list] = {}
+        # the tables' rows: every node's Real outputs in chain order in one table, its Integer ones in the other
+        self._real_names = [x for nd in chain for x in nd.real_out]
+        self._int_names = [x for nd in chain for x in nd.int_out]
+        self._column = {x: (False, j) for j, x in enumerate(self._real_names)}
+        self._column.update({x: (True, j) for j, x in enumerate(self._int_names)})
+        try:
+            self.engine, self._loop = stepping.make_loop(engine, chain)
+        except BaseException:
+            self.close()
+            raise
 
+    # -- reading and stepping ------------------------------------------------------------
     def _read(self) -> list:
         row = []
         for nd, raw, rv, iv in self._calls:
@@ -184,26 +201,56 @@ class Chain:
                 row.extend(raw.getInteger(iv))
         return row
 
-    def samples(self, n: int, progress: bool = False) -> np.ndarray:
-        """The next n samples as rows of `names` (floats; counts are whole numbers)."""
-        rows = []
-        bar = None
-        if progress:
-            bar = tqdm(total=n, unit="sample", desc="bench")
+    def _store(self, row: list, real: np.ndarray, ints: np.ndarray, k: int) -> None:
+        """A row in `names` order into sample k of the tables."""
+        j = ji = 0
+        for nd in self.nodes.values():
+            nr, ni = len(nd.real_out), len(nd.int_out)
+            real[j:j + nr, k] = row[j + ji:j + ji + nr]
+            ints[ji:ji + ni, k] = row[j + ji + nr:j + ji + nr + ni]
+            j, ji = j + nr, ji + ni
+
+    def _plain(self, real: np.ndarray, ints: np.ndarray, start: int, n: int) -> None:
+        """The reference loop: fmu.Instance's checked calls, one Python list per call."""
+        h = self.h
+        for i in range(start, start + n):
+            for nd in self.nodes.values():
+                nd.inst.step(h)
+            for nd, raw, rv, iv in self._calls:
+                if nd.in_vrs:
+                    raw.setReal(nd.in_vrs, [self._latest[s][j] for s, j in nd.in_src])
+                self._latest[nd.name] = raw.getReal(rv) if rv else []
+            self._store(self._read(), real, ints, i)
+            self.k += 1
+
+    def _fast(self, real: np.ndarray, ints: np.ndarray, start: int, n: int) -> None:
+        """The compiled or the Python loop (harness.stepping) over samples start .. start + n - 1."""
+        try:
+            stepping.run_loop(self._loop, [nd.inst for nd in self.nodes.values()], self.h, real, ints, start, n)
+        except stepping.StepFailed as e:
+            self.k += e.step  # the failing sample, as the plain loop counts it
+            raise e.error from None
+        self.k += n
+
+    def tables(self, n: int, progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """The next n samples: the Real outputs (len(real_names) x n float64) and the Integer ones
+        (len(int_names) x n int64), in chain order; row j of a table is one output's samples."""
+        real = np.empty((len(self._real_names), n))
+        ints = np.empty((len(self._int_names), n), dtype=np.int64)
+        bar = tqdm(total=n, unit="sample", desc="bench") if progress else None
+        block = 10_000 if self.engine == "compiled" else 1000
         h = self.h
         try:
-            for i in range(n):
-                if self.k > 0:
-                    for nd in self.nodes.values():
-                        nd.inst.step(h)
-                    for nd, raw, rv, iv in self._calls:
-                        if nd.in_vrs:
-                            raw.setReal(nd.in_vrs, [self._latest[s][j] for s, j in nd.in_src])
-                        self._latest[nd.name] = raw.getReal(rv) if rv else []
-                rows.append(self._read())
-                self.k += 1
-                if bar is not None and i % 1000 == 999:
-                    bar.update(1000)
+            i = 0
+            if self.k == 0 and n > 0:  # the initial point: no step
+                self._store(self._read(), real, ints, 0)
+                self.k, i = 1, 1
+            while i < n:
+                j = min(n, i + block)
+                (self._plain if self._loop is None else self._fast)(real, ints, i, j - i)
+                if bar is not None:
+                    bar.update(j - bar.n)
+                i = j
         except FmuError as e:
             raise UserError(f"the bench stopped at t = {self.k * h:g} s: {e}") from None
         except Exception as e:  # fmpy's own exception for a failed get/set: add what the FMUs logged
@@ -213,19 +260,23 @@ class Chain:
             if bar is not None:
                 bar.update(n - bar.n)
                 bar.close()
-        return np.array(rows, dtype=float).reshape(len(rows), len(self.names))
+        return real, ints
 
-    def as_series(self, table: np.ndarray, first_sample: int = 0) -> dict[str, np.ndarray]:
-        """Rows from `samples` as the runners' dict: "time" and every output by name."""
-        out: dict[str, np.ndarray] = {"time": (first_sample + np.arange(len(table))) * self.h}
-        j = 0
-        for nd in self.nodes.values():
-            for name in nd.real_out:
-                out[name] = table[:, j].copy()
-                j += 1
-            for name in nd.int_out:
-                out[name] = table[:, j].astype(np.int64)
-                j += 1
+    def samples(self, n: int, progress: bool = False) -> np.ndarray:
+        """The next n samples as rows of `names` (floats; counts are whole numbers)."""
+        real, ints = self.tables(n, progress)
+        table = np.empty((n, len(self.names)))
+        for c, name in enumerate(self.names):
+            is_int, j = self._column[name]
+            table[:, c] = ints[j] if is_int else real[j]
+        return table
+
+    def series(self, real: np.ndarray, ints: np.ndarray, first_sample: int = 0) -> dict[str, np.ndarray]:
+        """Tables from `tables` as the runners' dict: every output a row of its table (a view, no copy)."""
+        out: dict[str, np.ndarray] = {"time": (first_sample + np.arange(real.shape[1])) * self.h}
+        for name in self.names:
+            is_int, j = self._column[name]
+            out[name] = ints[j] if is_int else real[j]
         return out
 
     def close(self) -> None:
@@ -249,15 +300,16 @@ def simulate(
     native: bool = False,
     progress: bool = False,
     accelerometer_fmu: Optional[Union[str, Path]] = None,
+    engine: str = "auto",
 ) -> dict[str, np.ndarray]:
     """Run the bench for `duration` s sampled at `rate` Hz (step 1/rate): every output by name, and "time".
 
     `native` takes the FMUs from build/native/; `accelerometer_fmu` replaces
-    the accelerometer's FMU by another file.
+    the accelerometer's FMU by another file; `engine` as for Chain.
     """
     n = _steps(duration, rate)
-    with Chain(accelerometer, gravity, adc, rate, native, accelerometer_fmu) as chain:
-        return chain.as_series(chain.samples(n, progress))
+    with Chain(accelerometer, gravity, adc, rate, native, accelerometer_fmu, engine) as chain:
+        return chain.series(*chain.tables(n, progress))
 
 
 # -- the SSP in real engines ---------------------------------------------------------

@@ -84,6 +84,21 @@ class Setup:
     rate: float
     native: bool = False
     labels: dict = field(default_factory=dict)  # names for the report: gravity, orientation, adc
+    # the fastest path that gives the same numbers: the native FMUs when they are built (they give the
+    # pythonfmu FMUs' outputs bit for bit, tests/vectors/), stepped by the chain's compiled loop
+    fastest: bool = True
+
+
+def runs_native(setup: Setup) -> bool:
+    """Whether the instances run on the native FMUs: asked for (--native), or the fastest path and built."""
+    if setup.native or not setup.fastest:
+        return setup.native
+    try:
+        for model in MODELS:
+            fmu_path(model.identifier, True)
+    except FileNotFoundError:
+        return False
+    return True
 
 
 @dataclass
@@ -118,9 +133,9 @@ def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
 
 
 def simulate_instance(index: int, accelerometer: dict, gravity: dict, adc: dict, duration: float, rate: float,
-                      native: bool = False) -> dict:
+                      native: bool = False, engine: str = "auto") -> dict:
     """One bench run reduced to per-axis means (the Dask task; runs in a worker process)."""
-    out = chain.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native)
+    out = chain.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native, engine=engine)
     axes = AXES[: int(accelerometer.get("channels", 3))]
     return {
         "index": index,
@@ -168,7 +183,8 @@ def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label:
     from dask.distributed import as_completed  # dask: 0.4 s to import, see write_histogram
 
     token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler may hold other campaigns' tasks
-    futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, setup.native,
+    native = runs_native(setup)
+    futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, native,
                         key=f"adxl-mc-{token}-{i}", pure=False) for i, acc, adc in tasks]
     results: dict[int, dict] = {}
     bar = tqdm(total=len(futures), desc=label, unit="dev", file=sys.stderr, disable=not progress, leave=False)
@@ -222,7 +238,7 @@ def _check(n: int, seed: int, setup: Setup) -> None:
         raise UserError(f"--duration {setup.duration} s at {setup.rate} Hz is less than one step")
     for model in MODELS:  # before any worker starts
         try:
-            fmu_path(model.identifier, setup.native)
+            fmu_path(model.identifier, runs_native(setup))
         except FileNotFoundError as e:
             raise UserError(f"{'--native: ' if setup.native else ''}{e}") from None
 
@@ -256,7 +272,7 @@ def campaign(setup: Setup, n: int, seed: int, workers: int = 2, scheduler: Optio
                      "parameters": {p: d.accelerometer[p] for p in varied},
                      "package": {k: v for k, v in d.drawn.items() if k.startswith("package_")},
                      "g": r["g"], "counts": r["counts"], "volts": r["volts"]})
-    info = {"preset": setup.preset, **setup.labels, "duration": setup.duration, "rate": setup.rate, "native": setup.native,
+    info = {"preset": setup.preset, **setup.labels, "duration": setup.duration, "rate": setup.rate, "native": runs_native(setup),
             "supply": setup.accelerometer.get("supply_voltage"),
             "site": {k: setup.gravity[k] for k in ("latitude", "height", "roll", "pitch", "yaw") if k in setup.gravity},
             "adc_settings": {k: setup.adc[k] for k in ("bits", "vref", "noise_lsb") if k in setup.adc}}

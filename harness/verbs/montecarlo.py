@@ -30,6 +30,11 @@ instances and results with any number of workers.  Each instance runs the
 bench (gravity, orientation, supply, ADC) for --duration s; its mean reading
 per axis, in g and in counts, is what the percentiles summarise.  Writes
 DIR/instances.csv, DIR/histogram.png and DIR/summary.json.
+
+The instances run on the fastest path that gives the same numbers: the native
+FMUs when they are built (bit for bit the pythonfmu FMUs' outputs, tests/vectors/),
+stepped by the chain's compiled loop (harness/stepping.py); --pythonfmu runs them
+on the pythonfmu FMUs instead (the same CSV, about 50 times slower).
 """
 
 
@@ -47,7 +52,10 @@ def add_arguments(p) -> None:
     p.add_argument("--adc", help="ArduinoADC preset (default: the UNO's)")
     p.add_argument("--duration", type=float, default=1.0, help="simulated seconds per instance (default 1)")
     p.add_argument("--rate", type=float, default=100.0, help="simulation rate in Hz (default 100)")
-    p.add_argument("--native", action="store_true", help="use the native FMUs (build/native/): much faster")
+    fmus = p.add_mutually_exclusive_group()
+    fmus.add_argument("--native", action="store_true", help="use the native FMUs (build/native/; the default when built)")
+    fmus.add_argument("--pythonfmu", action="store_true",
+                      help="use the pythonfmu FMUs even when the native ones are built (slower, the same numbers)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
@@ -62,7 +70,8 @@ def setup_from_args(args) -> mc.Setup:
     s.check()
     a = s.arguments()
     labels = {"gravity": s.gravity, "orientation": s.orientation, "adc": s.adc or default_adc()}
-    return mc.Setup(args.preset, a["accelerometer"], a["gravity"], a["adc"], s.duration, s.rate, s.native, labels)
+    return mc.Setup(args.preset, a["accelerometer"], a["gravity"], a["adc"], s.duration, s.rate, s.native, labels,
+                    fastest=not args.pythonfmu)
 
 
 def render(cam: mc.Campaign) -> str:
