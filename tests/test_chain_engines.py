@@ -99,3 +99,18 @@ def test_montecarlo_instances_are_the_same_on_the_fast_path():
         plain = montecarlo.simulate_instance(d.index, d.accelerometer, setup.gravity, adc, 2.0, 100.0, native=False,
                                              engine="plain")
         assert fast == plain
+
+
+def test_the_bench_verbs_hand_loop_is_the_same_bench():
+    """`harness bench` times the chain beside a hand-written loop: both must compute the same samples."""
+    from harness import chain_timing
+
+    with chain.Chain(*chain_timing.PRESETS, chain_timing.RATE, native=True, engine="plain") as a, \
+            chain.Chain(*chain_timing.PRESETS, chain_timing.RATE, native=True, engine="plain") as b:
+        a.tables(1)
+        b.tables(1)
+        hand = chain_timing.HandLoop(a).run(400)
+        real, ints = b.tables(400)
+    assert np.array_equal(hand, np.vstack([real, ints]).T)
+    r = chain_timing.measure(1, 20, engines=["plain"])
+    assert set(r["us_per_step"]) == {"hand", "chain/plain"} and r["vs_hand"]["chain/plain"] > 0

@@ -4,7 +4,9 @@ from __future__ import annotations
 import json
 import sys
 
+from .. import chain_timing
 from ..errors import FAILED, OK, UserError
+from ..fmu import BUILD
 from ..summary import format_table
 from ..timing import ACCEL_VS_EMPTY_MAX, NATIVE_VS_PYTHONFMU_MAX, measure, report, subjects
 
@@ -18,7 +20,8 @@ examples:
       longer, one JSON object on stdout
   python -m harness bench --check
       exit 1 when a target is missed (Accelerometer <= 2x Empty for set+step+get;
-      native Accelerometer doStep <= 1/10 of the pythonfmu one)
+      native Accelerometer doStep <= 1/10 of the pythonfmu one; the chain <= 2x
+      the same three native FMUs stepped by hand)
 
 Every FMU is instantiated once and all are measured in the same process,
 interleaved in rounds (the order rotates each round) so that a noisy,
@@ -32,12 +35,20 @@ prints it as the call floor); `set+step+get` sets every Real input
 master does each communication step.  build/bench/Empty.fmu is a pythonfmu FMU
 with the Accelerometer's variables and a do_step that does nothing: the floor
 of a pythonfmu step on this machine.
+
+The chain's table (harness/chain_timing.py; --no-chain skips it): the Kyiv
+bench on the native FMUs at 1 kHz, a step of `harness.chain.Chain` on each of
+its engines (compiled, python, plain) beside the same three FMUs stepped by hand
+through fmpy's low-level functions with prebuilt ctypes arrays, outputs copied
+into a numpy array, in rounds of --steps steps; the target is the default
+engine's step within 2x the hand-written one.
 """
 
 def add_arguments(p) -> None:
     p.add_argument("--rounds", type=int, default=7, help="rounds, each measuring every FMU once per mode (default 7)")
     p.add_argument("--steps", type=int, default=2000, help="steps per measurement (default 2000)")
     p.add_argument("--only", action="append", metavar="NAME", help="measure only this FMU (repeatable; Empty is always kept)")
+    p.add_argument("--no-chain", action="store_true", help="skip the chain's table (the Kyiv bench beside a hand-written loop)")
     p.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
 
 
@@ -86,10 +97,14 @@ def run(args) -> int:
 
     floor = measure(subs, args.rounds, args.steps, progress)
     r = report(subs, args.rounds, args.steps, floor)
-    print(json.dumps(r) if args.json else render(r))
+    if not args.no_chain and all((BUILD / "native" / f"{m}.fmu").exists() for m in chain_timing.MODELS):
+        r["chain"] = chain_timing.measure(args.rounds, args.steps)
+        r["met"]["chain_within_2x_hand"] = r["chain"]["met"]
+    print(json.dumps(r) if args.json else render(r) + ("\n" + chain_timing.render(r["chain"]) if "chain" in r else ""))
     if args.check:
         missed = (r["met"]["accelerometer_vs_empty_within_2x"] is False
-                  or r["met"]["native_do_step_within_tenth"] is False)
+                  or r["met"]["native_do_step_within_tenth"] is False
+                  or r["met"].get("chain_within_2x_hand") is False)
         if missed:
             print("check failed: a target was missed", file=sys.stderr)
             return FAILED
