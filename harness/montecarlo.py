@@ -87,6 +87,7 @@ class Setup:
     # the fastest path that gives the same numbers: the native FMUs when they are built (they give the
     # pythonfmu FMUs' outputs bit for bit, tests/vectors/), stepped by the chain's compiled loop
     fastest: bool = True
+    engine: str = "auto"  # the chain's stepping loop (harness.stepping); "plain" with fastest=False is the reference
 
 
 def runs_native(setup: Setup) -> bool:
@@ -184,7 +185,7 @@ def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label:
 
     token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler may hold other campaigns' tasks
     native = runs_native(setup)
-    futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, native,
+    futures = [c.submit(simulate_instance, i, acc, setup.gravity, adc, setup.duration, setup.rate, native, setup.engine,
                         key=f"adxl-mc-{token}-{i}", pure=False) for i, acc, adc in tasks]
     results: dict[int, dict] = {}
     bar = tqdm(total=len(futures), desc=label, unit="dev", file=sys.stderr, disable=not progress, leave=False)

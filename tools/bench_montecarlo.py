@@ -1,7 +1,16 @@
 #!/usr/bin/env python3
-"""Monte Carlo on 2 Dask workers against 1, side by side in one run (a benchmark, not a test).
+"""Monte Carlo on 2 Dask workers against 1, side by side in one run; the 1000-device campaign (a benchmark, not a test).
 
-    PYTHONPATH=. .venv/bin/python tools/bench_montecarlo.py [--n 64] [--duration 20] [--rounds 2] [--native]
+    PYTHONPATH=. .venv/bin/python tools/bench_montecarlo.py [--n 64] [--duration 20] [--rounds 2] [--pythonfmu]
+    PYTHONPATH=. .venv/bin/python tools/bench_montecarlo.py --campaign [--n 1000] [--duration 300] [--check-plain 8]
+
+--campaign: one campaign of N instances (default 1000 x 300 s at 100 Hz) on a
+LocalCluster of 2 workers on the fastest path (the native FMUs and the chain's
+compiled loop, what `harness montecarlo` does by default), timed; then, on the
+same cluster, the first --check-plain instances again on today's reference path
+(the pythonfmu FMUs stepped by the plain engine, as before the compiled path
+existed) and their instances.csv rows compared with the campaign's, byte for byte
+(an instance depends only on the seed and its index, not on N).
 
 For each round and each worker count (1, then 2, alternating, so that a
 change in the machine's load hits both alike) it starts a LocalCluster of
@@ -21,6 +30,7 @@ import json
 import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -30,12 +40,38 @@ from harness import montecarlo as mc  # noqa: E402
 from harness.scenario import Scenario, default_adc  # noqa: E402
 
 
-def setup_for(preset: str, duration: float, rate: float, native: bool) -> mc.Setup:
+def setup_for(preset: str, duration: float, rate: float, native: bool, fastest: bool = True,
+              engine: str = "auto") -> mc.Setup:
     s = Scenario(accelerometer=preset, duration=duration, rate=rate, native=native)
     s.check()
     a = s.arguments()
     return mc.Setup(preset, a["accelerometer"], a["gravity"], a["adc"], duration, rate, native,
-                    {"gravity": s.gravity, "orientation": s.orientation, "adc": default_adc()})
+                    {"gravity": s.gravity, "orientation": s.orientation, "adc": default_adc()}, fastest, engine)
+
+
+def csv_lines(cam: mc.Campaign) -> list[str]:
+    """instances.csv of a campaign, as written by `harness montecarlo`, line by line."""
+    with tempfile.TemporaryDirectory(prefix="adxl_mc_") as tmp:
+        return mc.write_csv(cam, Path(tmp) / "instances.csv").read_text(encoding="utf-8").splitlines()
+
+
+def campaign_target(a) -> dict:
+    """The 1000-device campaign on 2 workers, timed, and its first rows against the reference path."""
+    fast = setup_for(a.preset, a.duration, a.rate, False)
+    plain = setup_for(a.preset, a.duration, a.rate, False, fastest=False, engine="plain")
+    t0 = time.perf_counter()
+    with mc.client(2) as c:
+        started = time.perf_counter() - t0
+        mc.campaign(setup_for(a.preset, 0.1, a.rate, False), 4, a.seed + 1, progress=False, c=c)  # warm the workers
+        cam = mc.campaign(fast, a.n, a.seed, progress=not a.json, c=c)
+        ref = mc.campaign(plain, a.check_plain, a.seed, progress=not a.json, c=c) if a.check_plain else None
+    lines = csv_lines(cam)
+    same = None if ref is None else csv_lines(ref) == lines[: a.check_plain + 1]
+    return {"n": a.n, "duration_s": a.duration, "rate_hz": a.rate, "workers": 2, "cluster_start_s": started,
+            "elapsed_s": cam.elapsed_s, "native": cam.setup["native"], "per_instance_ms": 1000.0 * cam.elapsed_s / (a.n + 1),
+            "checked_rows": a.check_plain, "reference_elapsed_s": None if ref is None else ref.elapsed_s,
+            "reference_per_instance_ms": None if ref is None else 1000.0 * ref.elapsed_s / (a.check_plain + 1),
+            "same_csv_rows_as_reference": same, "cpus": os.cpu_count(), "loadavg_1_5_15": list(os.getloadavg())}
 
 
 def one(workers: int, setup: mc.Setup, warm: mc.Setup, n: int, seed: int) -> dict:
@@ -57,11 +93,34 @@ def main(argv=None) -> int:
     p.add_argument("--rate", type=float, default=100.0)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--rounds", type=int, default=2, help="1-worker/2-worker pairs (default 2)")
-    p.add_argument("--native", action="store_true", help="the native FMUs (build/native/)")
+    p.add_argument("--native", action="store_true", help="the native FMUs (build/native/; the default when built)")
+    p.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMUs even when the native ones are built")
+    p.add_argument("--campaign", action="store_true", help="the 1000-device campaign on 2 workers (see above)")
+    p.add_argument("--check-plain", type=int, default=8, metavar="K",
+                   help="--campaign: instances re-run on the reference path and compared (default 8; 0: none)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     a = p.parse_args(argv)
-    setup = setup_for(a.preset, a.duration, a.rate, a.native)
-    warm = setup_for(a.preset, 0.1, a.rate, a.native)
+    if a.campaign:
+        if "--n" not in (argv or sys.argv):
+            a.n = 1000
+        if "--duration" not in (argv or sys.argv):
+            a.duration = 300.0
+        r = campaign_target(a)
+        if a.json:
+            print(json.dumps(r))
+        else:
+            print(f"{r['n']} instances x {r['duration_s']:g} s at {r['rate_hz']:g} Hz on 2 workers "
+                  f"({'native FMUs' if r['native'] else 'pythonfmu FMUs'}): {r['elapsed_s']:.1f} s "
+                  f"({r['per_instance_ms']:.1f} ms an instance; cluster start {r['cluster_start_s']:.1f} s)")
+            if r["checked_rows"]:
+                print(f"reference path (pythonfmu, plain engine), first {r['checked_rows']} instances: "
+                      f"{r['reference_elapsed_s']:.1f} s ({r['reference_per_instance_ms']:.0f} ms an instance); "
+                      f"their instances.csv rows identical: {'yes' if r['same_csv_rows_as_reference'] else 'NO'}")
+            load = r["loadavg_1_5_15"]
+            print(f"{r['cpus']} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+        return 0 if r["same_csv_rows_as_reference"] is not False else 1
+    setup = setup_for(a.preset, a.duration, a.rate, a.native, fastest=not a.pythonfmu)
+    warm = setup_for(a.preset, 0.1, a.rate, a.native, fastest=not a.pythonfmu)
     runs = []
     for r in range(a.rounds):
         for k in (1, 2):
@@ -77,7 +136,7 @@ def main(argv=None) -> int:
     speedup = statistics.median(ratios)
     same = all(x["results"] == runs[0]["results"] and x["g"] == runs[0]["g"] for x in runs)
     load = os.getloadavg()
-    summary = {"n": a.n, "duration_s": a.duration, "rate_hz": a.rate, "native": a.native, "rounds": a.rounds,
+    summary = {"n": a.n, "duration_s": a.duration, "rate_hz": a.rate, "native": mc.runs_native(setup), "rounds": a.rounds,
                "cpus": os.cpu_count(), "loadavg_1_5_15": list(load), "median_1_worker_s": t1, "median_2_workers_s": t2,
                "speedup": speedup, "round_speedups": ratios, "identical_results": same,
                "runs": [{k: v for k, v in x.items() if k not in ("results", "g")} for x in runs]}
