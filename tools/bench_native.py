@@ -6,8 +6,12 @@
 
 The bench is GravitySource (Kyiv) -> Accelerometer (ADXL335 typical) ->
 ArduinoADC (Arduino UNO), run in one process, one way after the other:
-  - harness chain: harness.chain.simulate, the three FMUs driven from Python
-    through fmpy (what `python -m harness simulate` does), pythonfmu and native;
+  - harness chain (plain): harness.chain.simulate on its plain engine, the three
+    FMUs driven from Python through fmu.Instance (the chain as it was before its
+    compiled loop), pythonfmu and native;
+  - harness chain (compiled): harness.chain.simulate on its default engine, the
+    compiled loop (harness/chain_loop.c: no Python call per step), pythonfmu and
+    native: what `python -m harness simulate` does;
   - libcosim: the SSP (build/KyivBench.ssp, build/native/KyivBench.ssp) in
     libcosim, a C++ master, so no Python runs per step for the native FMUs
     (in a child process, timing simulate_until alone, a last-value observer).
@@ -15,6 +19,13 @@ The two FMU sets must give the same samples: every sample of the harness
 chain, the last values in libcosim; the script checks that and reports wall
 time, time per communication step and the native speed-up.  The per-call
 doStep cost of each FMU is `python -m harness bench` (harness/verbs/bench.py).
+
+The compiled path's target: the native bench, 300 s at 1 kHz through
+harness.chain.simulate (instantiation and the result arrays included), within
+10x the cost of as many fmi2DoSteps of the three native FMUs in a C loop
+(tools/bench_dostep.c), with the same samples as the plain chain.  A child
+process reports the peak RSS of that run (resource.getrusage, the samples kept in
+numpy arrays) beside its RSS before it.
 """
 from __future__ import annotations
 
@@ -37,8 +48,34 @@ from harness import chain  # noqa: E402
 PRESETS = {"accelerometer": "ADXL335_typical", "gravity": "Kyiv", "adc": "ArduinoUNO"}
 
 
-def _chain(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
-    return chain.simulate(PRESETS["accelerometer"], PRESETS["gravity"], PRESETS["adc"], duration, rate, native=native)
+COMPILED_VS_C_LOOP_MAX = 10.0  # target: the compiled path within 10x the C loop's doSteps
+
+
+def _chain(native: bool, duration: float, rate: float, engine: str = "auto") -> dict[str, np.ndarray]:
+    return chain.simulate(PRESETS["accelerometer"], PRESETS["gravity"], PRESETS["adc"], duration, rate, native=native,
+                          engine=engine)
+
+
+def _plain(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
+    return _chain(native, duration, rate, "plain")
+
+
+def rss_child(duration: float, rate: float) -> dict:
+    """Peak RSS of one native run on the default engine (in a fresh process), beside the RSS before it."""
+    import resource
+
+    _chain(True, 0.01, rate)  # imports, extraction, the library: everything but the samples
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    out = _chain(True, duration, rate)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"before_MiB": before / 1024, "peak_MiB": peak / 1024, "samples_MiB": sum(a.nbytes for a in out.values()) / 2**20,
+            "engine": chain.stepping.default_engine()}
+
+
+def peak_rss(duration: float, rate: float) -> dict:
+    proc = subprocess.run([sys.executable, __file__, "--rss-child", repr(duration), repr(rate)], capture_output=True,
+                          text=True, cwd=ROOT, check=True)
+    return json.loads(proc.stdout)
 
 
 def _libcosim(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
@@ -89,12 +126,18 @@ def _timed(fn, *args) -> tuple[float, dict]:
 def kyiv_run_times(duration: float = 300.0, rate: float = 1000.0, libcosim: bool = True) -> dict:
     """Wall time of the Kyiv bench both ways (pythonfmu, native), in the harness chain and in libcosim."""
     steps = int(round(duration * rate))
-    ways = [("harness chain", _chain)] + ([("libcosim", _libcosim)] if libcosim else [])
+    ways = [("chain (plain)", _plain), ("chain (compiled)", _chain)] + ([("libcosim", _libcosim)] if libcosim else [])
     report = {"duration_s": duration, "rate_Hz": rate, "steps": steps, "ways": {}}
+    plain_native = None
     for way, fn in ways:
         t_py, out_py = _timed(fn, False, duration, rate)
         t_c, out_c = _timed(fn, True, duration, rate)
         same = set(out_py) == set(out_c) and all(np.array_equal(out_py[k], out_c[k]) for k in out_py)
+        if way == "chain (plain)":
+            plain_native = out_c
+        elif way == "chain (compiled)":  # the compiled path against the plain chain, sample for sample
+            same = same and all(np.array_equal(plain_native[k], out_c[k]) and plain_native[k].dtype == out_c[k].dtype
+                                for k in plain_native)
         report["ways"][way] = {
             "pythonfmu_s": t_py,
             "native_s": t_c,
@@ -104,6 +147,7 @@ def kyiv_run_times(duration: float = 300.0, rate: float = 1000.0, libcosim: bool
             "identical_samples": bool(same),
         }
         del out_py, out_c
+    del plain_native
     return report
 
 
@@ -182,6 +226,18 @@ def format_report(r: dict) -> str:
         own = ct["pythonfmu"] - ct["native"]
         lines.append(f"  native / pythonfmu Accelerometer doStep, each FMU's own cost: "
                      f"{r['c_loop']['Accelerometer']['doStep_ns'] / 1000:.3f} / {own:.2f} us = 1/{1000 * own / r['c_loop']['Accelerometer']['doStep_ns']:.0f}")
+    if "compiled_path" in r:
+        cp, rss = r["compiled_path"], r["compiled_path"]["peak_rss"]
+        lines.append("")
+        lines.append(f"compiled path (native, {r['steps']} steps through harness.chain.simulate): {cp['native_s']:.3f} s "
+                     f"= {cp['vs_c_loop']:.1f} x {r['steps']} doSteps of the three FMUs in a C loop "
+                     f"({cp['c_loop_doSteps_s'] * 1e3:.1f} ms); target <= {cp['target_max']:g}: "
+                     f"{'met' if cp['met'] else 'MISSED'}; same samples as the plain chain: "
+                     f"{'yes' if cp['same_samples_as_plain_chain'] else 'NO'}")
+        lines.append(f"peak RSS of that run in a fresh process: {rss['peak_MiB']:.1f} MiB "
+                     f"({rss['before_MiB']:.1f} MiB before it; the samples: {rss['samples_MiB']:.1f} MiB of numpy arrays)")
+        m = r["machine"]
+        lines.append(f"{m['cpus']} CPUs, load average {' '.join(f'{x:.2f}' for x in m['load_average'])}")
     return "\n".join(lines)
 
 
@@ -192,16 +248,27 @@ def main(argv=None) -> int:
     ap.add_argument("--no-libcosim", action="store_true", help="only the harness chain")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     ap.add_argument("--libcosim-child", nargs=3, metavar=("SSP", "DURATION", "RATE"), help=argparse.SUPPRESS)
+    ap.add_argument("--rss-child", nargs=2, metavar=("DURATION", "RATE"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.libcosim_child:
         ssp, duration, rate = args.libcosim_child
         print(json.dumps(libcosim_child(ssp, float(duration), float(rate))))
         return 0
+    if args.rss_child:
+        print(json.dumps(rss_child(*map(float, args.rss_child))))
+        return 0
     r = kyiv_run_times(args.duration, args.rate, not args.no_libcosim)
     r["ctypes_us"] = ctypes_costs()
-    r["c_loop"] = c_loop_costs()
+    r["c_loop"] = c_loop_costs(r["steps"])
+    floor_s = r["steps"] * sum(c["doStep_ns"] for c in r["c_loop"].values()) * 1e-9
+    compiled_s = r["ways"]["chain (compiled)"]["native_s"]
+    r["compiled_path"] = {"native_s": compiled_s, "c_loop_doSteps_s": floor_s, "vs_c_loop": compiled_s / floor_s,
+                          "target_max": COMPILED_VS_C_LOOP_MAX, "met": compiled_s / floor_s <= COMPILED_VS_C_LOOP_MAX,
+                          "same_samples_as_plain_chain": r["ways"]["chain (compiled)"]["identical_samples"],
+                          "peak_rss": peak_rss(args.duration, args.rate)}
+    r["machine"] = {"cpus": os.cpu_count(), "load_average": list(os.getloadavg())}
     print(json.dumps(r, indent=2) if args.json else format_report(r))
-    return 0 if all(w["identical_samples"] for way, w in r["ways"].items() if way == "harness chain") else 1
+    return 0 if all(w["identical_samples"] for way, w in r["ways"].items() if way.startswith("chain")) else 1
 
 
 if __name__ == "__main__":
