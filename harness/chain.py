@@ -1,7 +1,9 @@
 """The Kyiv bench: GravitySource -> Accelerometer -> ArduinoADC, run three ways.
 
-`simulate` chains the three FMUs in Python through harness.fmu.Instance; the
-SSP (build/KyivBench.ssp) runs in fmpy (`run_ssp_fmpy`) and in libcosim
+`simulate` chains the three FMUs (harness.fmu.Instance), stepped by the
+compiled loop of harness.stepping when it is built (no Python call per step;
+the same numbers, bit for bit, as the plain loop in Python); the SSP
+(build/KyivBench.ssp) runs in fmpy (`run_ssp_fmpy`) and in libcosim
 (`run_ssp_libcosim`).  The connections come from ssp/SystemStructure.ssd in
 every case, so the Python chain and the SSP cannot disagree about the wiring.
 
