@@ -4,14 +4,14 @@
  * long run (300 s at 1 kHz = 300 000 steps) those calls cost far more than
  * the native FMUs themselves.  chain_run does the very same calls in the very
  * same order, with no Python in between, and writes every output into the
- * caller's tables (numpy arrays), one column per output and one element per
- * sample (column-major, so that every output is one contiguous array):
+ * caller's tables (numpy arrays of one row per output and one element per
+ * sample, so that every output is one contiguous array):
  *
  *   for each step: every node's fmi2DoStep(t, h) in chain order; t += h; then
  *   node by node: fmi2SetReal of its connected inputs (the outputs its upstream
  *   nodes have just written for this sample), fmi2GetReal of its Real outputs
  *   and fmi2GetInteger of its Integer outputs into the sample's element of
- *   their columns.
+ *   their rows.
  *
  * t is accumulated (t += h) exactly as the Python loop does, so an FMU whose
  * outputs depend on the time (GravitySource with vibration) sees the same
@@ -32,11 +32,11 @@ typedef struct {
     fmi2GetIntegerTYPE *get_integer;
     size_t n_in;                     /* connected Real inputs */
     const fmi2ValueReference *in_vr;
-    const size_t *in_col;            /* their sources: columns of the Real table */
-    size_t n_real;                   /* Real outputs, into columns real_col .. real_col + n_real - 1 */
+    const size_t *in_col;            /* their sources: rows (outputs) of the Real table */
+    size_t n_real;                   /* Real outputs, into rows real_col .. real_col + n_real - 1 */
     const fmi2ValueReference *real_vr;
     size_t real_col;
-    size_t n_int;                    /* Integer outputs, into columns int_col .. of the Integer table */
+    size_t n_int;                    /* Integer outputs, into rows int_col .. of the Integer table */
     const fmi2ValueReference *int_vr;
     size_t int_col;
 } chain_node;
@@ -49,8 +49,8 @@ typedef struct {
     int status;
 } chain_failure;
 
-/* n steps from *t.  Output column c of a table starts at table + c * stride; sample k of the run is
- * element k of every column (stride >= n).  Returns 0, or 1 with `failure` filled in. */
+/* n steps from *t.  Output c of a table (its row c) starts at table + c * stride; sample k of the
+ * run is element k of every row (stride >= n).  Returns 0, or 1 with `failure` filled in. */
 int chain_run(const chain_node *nodes, size_t n_nodes, double *t, double h, long n, double *real, size_t real_stride,
               long long *ints, size_t int_stride, chain_failure *failure)
 {

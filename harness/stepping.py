@@ -139,6 +139,9 @@ class CompiledLoop:
         """Samples start .. start + n - 1 of the tables (C-contiguous float64 and int64) from t; the time reached."""
         if n <= 0:
             return t
+        for table, dtype in ((real, np.float64), (ints, np.int64)):  # the C loop writes where these say
+            if table.dtype != dtype or not table.flags.c_contiguous or not 0 <= start <= start + n <= table.shape[1]:
+                raise ValueError(f"tables: expected C-contiguous {dtype.__name__} with columns {start}..{start + n - 1}")
         tc, failure = ctypes.c_double(t), _CFailure()
         if self._run(self._nodes, len(self._nodes), ctypes.byref(tc), h, n, real.ctypes.data + 8 * start, real.shape[1],
                      ints.ctypes.data + 8 * start, ints.shape[1], ctypes.byref(failure)):

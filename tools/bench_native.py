@@ -59,14 +59,22 @@ def _plain(native: bool, duration: float, rate: float) -> dict[str, np.ndarray]:
     return _chain(native, duration, rate, "plain")
 
 
-def rss_child(duration: float, rate: float) -> dict:
-    """Peak RSS of one native run on the default engine (in a fresh process), beside the RSS before it."""
-    import resource
+def _status_kib(field: str) -> int:
+    with open("/proc/self/status", encoding="ascii") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith(field + ":"))
 
+
+def rss_child(duration: float, rate: float) -> dict:
+    """Peak RSS of one native run on the default engine (in a fresh process), beside the RSS before it.
+
+    The imports leave a high-water mark of their own, so the peak is reset just before the run
+    (writing 5 to /proc/self/clear_refs resets VmHWM, Linux >= 4.0) and read after it."""
     _chain(True, 0.01, rate)  # imports, extraction, the library: everything but the samples
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    before = _status_kib("VmRSS")
+    with open("/proc/self/clear_refs", "w", encoding="ascii") as f:
+        f.write("5")
     out = _chain(True, duration, rate)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = _status_kib("VmHWM")
     return {"before_MiB": before / 1024, "peak_MiB": peak / 1024, "samples_MiB": sum(a.nbytes for a in out.values()) / 2**20,
             "engine": chain.stepping.default_engine()}
 
