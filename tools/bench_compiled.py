@@ -83,6 +83,7 @@ def build_container(dest: Path, rate: float) -> Path:
             if v.causality == "output":
                 cv.initial = v.initial
                 md.outputs.append(Unknown(variable=cv))
+                md.initialUnknowns.append(Unknown(variable=cv))  # every output is calculated
             else:
                 cv.start = v.start
                 cv.initial = v.initial if v.causality == "parameter" else None
