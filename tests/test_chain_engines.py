@@ -114,3 +114,13 @@ def test_the_bench_verbs_hand_loop_is_the_same_bench():
     assert np.array_equal(hand, np.vstack([real, ints]).T)
     r = chain_timing.measure(1, 20, engines=["plain"])
     assert set(r["us_per_step"]) == {"hand", "chain/plain"} and r["vs_hand"]["chain/plain"] > 0
+
+
+def test_montecarlo_takes_the_native_fmus_unless_told_otherwise():
+    from harness.fmu import BUILD
+
+    base = ("ADXL335_typical", {}, {}, {}, 1.0, 100.0)
+    built = all((BUILD / "native" / f"{m}.fmu").exists() for m in chain.COMPONENTS.values())
+    assert montecarlo.runs_native(montecarlo.Setup(*base)) is built
+    assert montecarlo.runs_native(montecarlo.Setup(*base, fastest=False)) is False  # --pythonfmu
+    assert montecarlo.runs_native(montecarlo.Setup(*base, native=True, fastest=False)) is True  # --native

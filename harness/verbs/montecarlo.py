@@ -34,7 +34,7 @@ DIR/instances.csv, DIR/histogram.png and DIR/summary.json.
 The instances run on the fastest path that gives the same numbers: the native
 FMUs when they are built (bit for bit the pythonfmu FMUs' outputs, tests/vectors/),
 stepped by the chain's compiled loop (harness/stepping.py); --pythonfmu runs them
-on the pythonfmu FMUs instead (the same CSV, about 50 times slower).
+on the pythonfmu FMUs instead (the same CSV, some 40 times slower).
 """
 
 
