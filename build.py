@@ -231,10 +231,15 @@ def build_all() -> None:
         build_pythonfmu(model.identifier, model.package, BUILD / f"{model.identifier}.fmu", guard)
     log("building build/bench/Empty.fmu (the benchmark's reference)")
     build_pythonfmu("Empty", "empty", BUILD / "bench" / "Empty.fmu", None)
-    # further steps (the SSP, the native FMUs), one script each, run in name order
-    for step in sorted((ROOT / "tools" / "build_steps").glob("*.py")):
-        log(f"step {step.name}")
-        subprocess.run([sys.executable, str(step)], check=True, cwd=ROOT)
+    # then, in this order: the SSP of the pythonfmu FMUs, the native FMUs (every platform) and their SSP,
+    # the chain's compiled loop, the FMI 3.0 FMUs, the firmware for the UNO and the virtual UNO that runs it
+    from tools.build_steps import chain_loop, firmware, fmi3, native, ssp
+
+    ssp.build(BUILD)
+    native.build(BUILD / "native")
+    chain_loop.build(BUILD / "lib")  # harness.stepping's compiled engine
+    fmi3.build(BUILD / "fmi3")  # the same models as FMI 3.0 FMUs
+    firmware.build(BUILD / "firmware")
 
 
 # -- verbs -------------------------------------------------------------------------

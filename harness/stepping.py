@@ -227,6 +227,8 @@ def node_specs(nodes) -> Optional[list[NodeSpec]]:
     see them, or None when an FMU offers no FMI 2.0 C functions (an FMI 3.0 instance)."""
     specs, real_col, j, int_col = [], {}, 0, 0
     for nd in nodes:
+        if getattr(nd.inst, "fmi", 2) != 2:
+            return None
         try:
             functions = {f: nd.inst.c_function(f)[0] for f in FUNCTIONS}
         except (AttributeError, KeyError):

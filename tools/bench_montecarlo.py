@@ -46,7 +46,7 @@ def setup_for(preset: str, duration: float, rate: float, native: bool, fastest: 
     s.check()
     a = s.arguments()
     return mc.Setup(preset, a["accelerometer"], a["gravity"], a["adc"], duration, rate, native,
-                    {"gravity": s.gravity, "orientation": s.orientation, "adc": default_adc()}, fastest, engine)
+                    {"gravity": s.gravity, "orientation": s.orientation, "adc": default_adc()}, fastest=fastest, engine=engine)
 
 
 def csv_lines(cam: mc.Campaign) -> list[str]:

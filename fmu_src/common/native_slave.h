@@ -61,6 +61,7 @@ struct Slave {
     AdxlEmit *emit;
     void *host_env;            /* the host's environment pointer, for emit */
     void (*host_logger)(void); /* the host's logger, cast back by emit */
+    const char *api;               /* "fmi2" or "fmi3": the prefix of the front's names */
     const char *const *type_names; /* the front's names of ADXL_REAL, ADXL_INTEGER, ADXL_BOOLEAN */
     int logging_on;
     char *name;
@@ -196,15 +197,19 @@ static int refuse(Slave *c, const char *fn)
 {
     if (c->host_logger) {
         char text[200];
-        snprintf(text, sizeof text, "%s is not allowed in state %s", fn, adxl_state_name(c->core.state));
+        if (c->core.state == ST_ERROR) /* adxl_state_name's words, in the front's names */
+            snprintf(text, sizeof text, "%s is not allowed in state error (after an %sError: reset, restore a state or "
+                     "free the instance)", fn, c->api);
+        else
+            snprintf(text, sizeof text, "%s is not allowed in state %s", fn, adxl_state_name(c->core.state));
         c->emit(c, ADXL_ERROR, "logStatusError", text);
     }
     return ADXL_ERROR;
 }
 
-/* The front's API entry: the instance `c` from `component`, the state checked. */
-#define SLAVE_ENTER(fn, mask)                  \
-    Slave *c = (Slave *)component;             \
+/* The front's API entry: the instance `c` from its handle, the state checked. */
+#define SLAVE_ENTER(handle, fn, mask)          \
+    Slave *c = (Slave *)(handle);              \
     if (!c)                                    \
         return (STATUS)ADXL_ERROR;             \
     if (c->core.state == ST_FATAL)             \
@@ -292,7 +297,7 @@ static void reset_core(Slave *c)
 }
 
 /* A new instance, or NULL (out of memory): the caller sets emit and the host's logger. */
-static Slave *slave_new(const char *name, const char *const *type_names, int logging_on)
+static Slave *slave_new(const char *name, const char *api, const char *const *type_names, int logging_on)
 {
     Slave *c = (Slave *)calloc(1, MODEL_OFFSET(Slave) + model_size());
     if (!c)
@@ -303,6 +308,7 @@ static Slave *slave_new(const char *name, const char *const *type_names, int log
         return NULL;
     }
     strcpy(c->name, name);
+    c->api = api;
     c->type_names = type_names;
     c->logging_on = logging_on;
     c->model = (Model *)((char *)c + MODEL_OFFSET(Slave));
@@ -401,15 +407,16 @@ static void vr_list(const unsigned int vr[], size_t nvr, char *out, size_t n)
     snprintf(out + len, n - len, "]");
 }
 
-/* A String read: refused (these models have none); the error state left alone. */
-static int get_strings(Slave *c, const unsigned int vr[], size_t nvr)
+/* A read of a type these models have none of (String; FMI 3.0's Float32, Int8,
+ * ...): refused, the error state left alone. */
+static int get_absent(Slave *c, const char *type, const unsigned int vr[], size_t nvr)
 {
     char list[512];
     if (nvr == 0)
         return ADXL_OK;
     int state = c->core.state;
     vr_list(vr, nvr, list, sizeof list);
-    model_fail(c, "getString: this model has no String variables (asked for %s)", list);
+    model_fail(c, "get%s: this model has no %s variables (asked for %s)", type, type, list);
     if (state == ST_ERROR)
         c->core.state = state;
     return ADXL_ERROR;
@@ -480,14 +487,14 @@ static int set_values(Slave *c, int type, const unsigned int vr[], size_t nvr, S
     return ADXL_OK;
 }
 
-/* A String write: refused (these models have none). */
-static int set_strings(Slave *c, const unsigned int vr[], size_t nvr)
+/* A write of a type these models have none of: refused. */
+static int set_absent(Slave *c, const char *type, const unsigned int vr[], size_t nvr)
 {
     char list[512];
     if (nvr == 0)
         return ADXL_OK;
     vr_list(vr, nvr, list, sizeof list);
-    return model_fail(c, "setString: this model has no String variables (value references %s)", list);
+    return model_fail(c, "set%s: this model has no %s variables (value references %s)", type, type, list);
 }
 
 /* ---- step ------------------------------------------------------------------- */
