@@ -124,3 +124,18 @@ def test_montecarlo_takes_the_native_fmus_unless_told_otherwise():
     assert montecarlo.runs_native(montecarlo.Setup(*base)) is built
     assert montecarlo.runs_native(montecarlo.Setup(*base, fastest=False)) is False  # --pythonfmu
     assert montecarlo.runs_native(montecarlo.Setup(*base, native=True, fastest=False)) is True  # --native
+
+
+def test_fmi3_fmus_step_on_the_plain_engine():
+    """The loops call FMI 2.0 functions; an FMI 3.0 chain (`--fmi 3`) takes the plain engine, same numbers."""
+    from harness.fmu import BUILD
+
+    if not all((BUILD / "fmi3" / f"{m}.fmu").exists() for m in chain.COMPONENTS.values()):
+        pytest.skip("build/fmi3/ is not built: run python3 build.py build")
+    with chain.Chain("ADXL335_typical", "Kyiv", ADC, 1000.0, fmi=3) as ch:
+        assert ch.engine == "plain"
+        fmi3 = ch.series(*ch.tables(300))
+    with pytest.raises(UserError, match="no FMI 2.0 C functions"):
+        chain.Chain("ADXL335_typical", "Kyiv", ADC, 1000.0, fmi=3, engine="compiled")
+    fmi2 = chain.simulate("ADXL335_typical", "Kyiv", ADC, 0.3, 1000.0, native=True)
+    assert all(np.array_equal(fmi2[k], fmi3[k]) for k in fmi2)
