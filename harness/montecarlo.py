@@ -99,6 +99,23 @@ class Setup:
     native: bool = False
     labels: dict = field(default_factory=dict)  # names for the report: gravity, orientation, adc
     fmi: int = 2  # FMI version of the FMUs (3: build/fmi3/)
+    # the fastest path that gives the same numbers: the native FMUs when they are built (they give the
+    # pythonfmu FMUs' outputs bit for bit, tests/vectors/), stepped by the chain's compiled loop
+    fastest: bool = True
+    engine: str = "auto"  # the chain's stepping loop (harness.stepping); "plain" with fastest=False is the reference
+
+
+def runs_native(setup: Setup) -> bool:
+    """Whether the instances run on the native FMUs: asked for (--native), or the fastest path and built
+    (FMI 2.0; the FMI 3.0 FMUs are C already)."""
+    if setup.fmi != 2 or setup.native or not setup.fastest:
+        return setup.native
+    try:
+        for model in MODELS:
+            fmu_path(model.identifier, True)
+    except FileNotFoundError:
+        return False
+    return True
 
 
 @dataclass
@@ -133,9 +150,9 @@ def draw_instances(setup: Setup, n: int, seed: int) -> list[DeviceInstance]:
 
 
 def simulate_instance(index: int, accelerometer: dict, gravity: dict, adc: dict, duration: float, rate: float,
-                      native: bool = False, fmi: int = 2) -> dict:
+                      native: bool = False, fmi: int = 2, engine: str = "auto") -> dict:
     """One bench run reduced to per-axis means (the Dask task; runs in a worker process)."""
-    out = chain.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native, fmi=fmi)
+    out = chain.simulate(accelerometer, gravity, adc, duration=duration, rate=rate, native=native, fmi=fmi, engine=engine)
     axes = AXES[: int(accelerometer.get("channels", 3))]
     return {
         "index": index,
@@ -229,8 +246,9 @@ def run_tasks(c, tasks: list[tuple], setup: Setup, progress: bool = True, label:
     from dask.distributed import as_completed  # dask: 0.4 s to import, see write_histogram
 
     token = uuid.uuid4().hex[:8]  # unique keys: a shared scheduler may hold other campaigns' tasks
+    native = runs_native(setup)
     futures = [c.submit(pickle.loads, _Call.pickled(simulate_instance, i, acc, setup.gravity, adc, setup.duration,
-                                                    setup.rate, setup.native, setup.fmi),
+                                                    setup.rate, native, setup.fmi, setup.engine),
                         key=f"adxl-mc-{token}-{i}", pure=False) for i, acc, adc in tasks]
     results: dict[int, dict] = {}
     bar = tqdm(total=len(futures), desc=label, unit="dev", file=sys.stderr, disable=not progress, leave=False)
@@ -286,7 +304,7 @@ def _check(n: int, seed: int, setup: Setup) -> None:
         raise UserError(f"--duration {setup.duration} s at {setup.rate} Hz is less than one step")
     for model in MODELS:  # before any worker starts
         try:
-            fmu_path(model.identifier, setup.native, setup.fmi)
+            fmu_path(model.identifier, runs_native(setup), setup.fmi)
         except FileNotFoundError as e:
             raise UserError(f"{'--fmi 3: ' if setup.fmi == 3 else '--native: ' if setup.native else ''}{e}") from None
 
@@ -320,8 +338,8 @@ def campaign(setup: Setup, n: int, seed: int, workers: int = 2,
                      "parameters": {p: d.accelerometer[p] for p in varied},
                      "package": {k: v for k, v in d.drawn.items() if k.startswith("package_")},
                      "g": r["g"], "counts": r["counts"], "volts": r["volts"]})
-    info = {"preset": setup.preset, **setup.labels, "duration": setup.duration, "rate": setup.rate, "native": setup.native,
-            "fmi": setup.fmi,
+    info = {"preset": setup.preset, **setup.labels, "duration": setup.duration, "rate": setup.rate,
+            "native": runs_native(setup), "fmi": setup.fmi,
             "supply": setup.accelerometer.get("supply_voltage"),
             "site": {k: setup.gravity[k] for k in ("latitude", "height", "roll", "pitch", "yaw") if k in setup.gravity},
             "adc_settings": {k: setup.adc[k] for k in ("bits", "vref", "noise_lsb") if k in setup.adc}}
