@@ -173,6 +173,27 @@ def dask_setup(worker) -> None:
 
 
 @contextmanager
+def _quiet_interrupt() -> Iterator[None]:
+    """Ctrl-C during a campaign: silence the event loop's callback errors first, then interrupt.
+    When SIGINT lands inside distributed's `sync()`, the cancel callback it leaves on the loop
+    fails (a NameError in distributed/utils.py) and tornado logs that traceback on stderr: noise
+    after the user's own Ctrl-C, which the command answers (`__main__`)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
 def client(workers: int = 2, scheduler: Union[None, str, dask_connect.Target] = None) -> Iterator:
     """A dask.distributed Client: on `scheduler` (an address, or a Target with its timeout) if given,
     else on a fresh LocalCluster of `workers` single-threaded processes (closed on exit)."""
@@ -182,7 +203,8 @@ def client(workers: int = 2, scheduler: Union[None, str, dask_connect.Target] = 
         target = scheduler if isinstance(scheduler, dask_connect.Target) else dask_connect.Target(scheduler)
         c = dask_connect.connect(target)
         try:
-            yield c
+            with _quiet_interrupt():
+                yield c
         finally:
             c.close()
         return
@@ -196,7 +218,8 @@ def client(workers: int = 2, scheduler: Union[None, str, dask_connect.Target] = 
                         "runs a campaign must do so under `if __name__ == '__main__':` (workers are spawned)") from None
     c = Client(cluster)
     try:
-        yield c
+        with _quiet_interrupt():
+            yield c
     except BaseException:  # Ctrl-C or a failed instance: the campaign's tasks are cancelled (run_tasks)
         _let_workers_finish(c)
         raise
