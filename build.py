@@ -48,6 +48,8 @@ SYSTEM_PACKAGES = {
     "libxml2": "needed by the Reference FMUs' fmusim (../shared/tools)",
     "libminizip1": "needed by the Reference FMUs' fmusim",
     "libsundials-cvode6": "needed by the Reference FMUs' fmusim",
+    "cmake": "fmpy compile rebuilds the FMUs from their sources/ with it",
+    "valgrind": "runs the C drivers to find memory errors and leaks",
 }
 
 

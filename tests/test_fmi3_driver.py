@@ -22,6 +22,7 @@ import system_packages
 import wine_helpers
 from fmi3_helpers import fmi3
 from native_helpers import ROOT, all_vector_ids, have
+from system_packages import mark
 
 from tools.build_steps import native
 
@@ -90,7 +91,7 @@ def test_linux_driver_sees_one_ulp(linux_driver, unzipped, tmp_path):
     assert r.returncode == 1 and "row 6: az_out" in r.stderr
 
 
-@pytest.mark.skipif(not have("valgrind"), reason="valgrind is not installed")
+@mark("valgrind", have("valgrind"))
 def test_linux_driver_under_valgrind(linux_driver, unzipped):
     cmd = ["valgrind", "-q", "--error-exitcode=99", "--leak-check=full",
            "--errors-for-leak-kinds=definite,indirect,possible", str(linux_driver),

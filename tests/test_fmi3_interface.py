@@ -20,6 +20,7 @@ from fmi3_helpers import MODELS, fmi3
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from native_helpers import have, native, vectors
+from system_packages import mark
 
 import system_packages
 from fmu_src.common.description import LOG_CATEGORIES
@@ -113,7 +114,8 @@ def test_fmusim_runs_each(model, tmp_path):
         assert [float(x) for x in row] == pytest.approx([float(x) for x in ref], rel=1e-15, abs=0)  # fmusim prints %.16g
 
 
-@pytest.mark.skipif(not (have("gcc") and have("cmake")), reason="fmpy compile needs cmake and a C compiler")
+@pytest.mark.skipif(not have("gcc"), reason="fmpy compile needs a C compiler (gcc)")
+@mark("cmake", have("cmake"))
 @pytest.mark.parametrize("model,scenario", [("Accelerometer", "step_noisy"), ("ArduinoADC", "noisy")])
 def test_fmpy_compile_rebuilds_an_identical_fmu(tmp_path, model, scenario):
     fmu = tmp_path / f"{model}.fmu"

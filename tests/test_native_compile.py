@@ -14,8 +14,9 @@ import zipfile
 import pytest
 
 from native_helpers import have, native, vectors
+from system_packages import mark
 
-pytestmark = pytest.mark.skipif(not (have("gcc") and have("cmake")), reason="fmpy compile needs cmake and a C compiler")
+pytestmark = [pytest.mark.skipif(not have("gcc"), reason="fmpy compile needs a C compiler (gcc)"), mark("cmake", have("cmake"))]
 
 
 @pytest.mark.parametrize("model,scenario",

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from native_helpers import ROOT, have, native, native_step
+from system_packages import mark
 
 VECTORS = ROOT / "tests" / "vectors"
 RUNS = [
@@ -87,7 +88,7 @@ def test_driver_sees_one_ulp(driver, unzipped, tmp_path):
     assert "row 6: az_out" in r.stderr
 
 
-@pytest.mark.skipif(not have("valgrind"), reason="valgrind is not installed")
+@mark("valgrind", have("valgrind"))
 @pytest.mark.parametrize("model,scenario", [("Accelerometer", "retune"), ("ArduinoADC", "noisy")])
 def test_driver_under_valgrind(driver, unzipped, model, scenario):
     r = _run(driver, unzipped(model), model, scenario, valgrind=True)
