@@ -106,6 +106,25 @@ def _scalar(var: Var, vr: int) -> Element:
     return sv
 
 
+def _root_attributes(
+    defn: ModelDef, fmi_version: str, token: str, generation_tool: str, date: Optional[datetime.datetime]
+) -> dict[str, str]:
+    """The attributes of <fmiModelDescription> both versions write; `token` names the GUID's attribute."""
+    date = date or datetime.datetime.now(datetime.timezone.utc)
+    return {
+        "fmiVersion": fmi_version,
+        "modelName": defn.name,
+        token: defn.guid,
+        "description": defn.description,
+        "author": "adxl-fmu contributors",
+        "version": defn.version,
+        "license": "MIT",
+        "generationTool": generation_tool,
+        "generationDateAndTime": date.isoformat(timespec="seconds").replace("+00:00", "Z"),
+        "variableNamingConvention": "flat",
+    }
+
+
 def model_description(
     defn: ModelDef,
     cosimulation: dict[str, str],
@@ -114,22 +133,9 @@ def model_description(
     date: Optional[datetime.datetime] = None,
 ) -> Element:
     """The whole modelDescription.xml of `defn` as an Element."""
-    date = date or datetime.datetime.now(datetime.timezone.utc)
     root = Element(
         "fmiModelDescription",
-        {
-            "fmiVersion": "2.0",
-            "modelName": defn.name,
-            "guid": defn.guid,
-            "description": defn.description,
-            "author": "adxl-fmu contributors",
-            "version": defn.version,
-            "license": "MIT",
-            "generationTool": generation_tool,
-            "generationDateAndTime": date.isoformat(timespec="seconds").replace("+00:00", "Z"),
-            "variableNamingConvention": "flat",
-            "numberOfEventIndicators": "0",
-        },
+        {**_root_attributes(defn, "2.0", "guid", generation_tool, date), "numberOfEventIndicators": "0"},
     )
     cs = SubElement(root, "CoSimulation", {"modelIdentifier": defn.name, **cosimulation})
     sources = list(source_files)
@@ -223,22 +229,7 @@ def _variable_fmi3(var: Var, vr: int) -> Element:
 
 def model_description_fmi3(defn: ModelDef, generation_tool: str, date: Optional[datetime.datetime] = None) -> Element:
     """The FMI 3.0 modelDescription.xml of `defn` (co-simulation): instantiationToken = the FMI 2.0 GUID."""
-    date = date or datetime.datetime.now(datetime.timezone.utc)
-    root = Element(
-        "fmiModelDescription",
-        {
-            "fmiVersion": "3.0",
-            "modelName": defn.name,
-            "instantiationToken": defn.guid,
-            "description": defn.description,
-            "author": "adxl-fmu contributors",
-            "version": defn.version,
-            "license": "MIT",
-            "generationTool": generation_tool,
-            "generationDateAndTime": date.isoformat(timespec="seconds").replace("+00:00", "Z"),
-            "variableNamingConvention": "flat",
-        },
-    )
+    root = Element("fmiModelDescription", _root_attributes(defn, "3.0", "instantiationToken", generation_tool, date))
     SubElement(root, "CoSimulation", {"modelIdentifier": defn.name, **COSIMULATION_FMI3})
 
     _unit_definitions(root, defn)
