@@ -21,28 +21,12 @@
 #include "fmi3Functions.h"
 
 #ifdef _WIN32
-#include <windows.h>
 #define PLATFORM_FOLDER "x86_64-windows"
-#define LIBRARY_EXT ".dll"
-typedef HMODULE Library;
-static Library library_open(const char *path) { return LoadLibraryA(path); }
-static void *library_symbol(Library lib, const char *name)
-{
-    FARPROC p = GetProcAddress(lib, name);
-    void *v;
-    memcpy(&v, &p, sizeof v);
-    return v;
-}
-static void library_close(Library lib) { FreeLibrary(lib); }
 #else
-#include <dlfcn.h>
 #define PLATFORM_FOLDER "x86_64-linux"
-#define LIBRARY_EXT ".so"
-typedef void *Library;
-static Library library_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *library_symbol(Library lib, const char *name) { return dlsym(lib, name); }
-static void library_close(Library lib) { dlclose(lib); }
 #endif
+#define DRIVER_NAME "driver3"
+#include "driver_common.h"
 
 #define MAX_VARS 256
 #define MAX_COLS 64
@@ -77,50 +61,6 @@ typedef struct {
     fmi3SerializeFMUStateTYPE *serialize;
     fmi3DeserializeFMUStateTYPE *deserialize;
 } Api;
-
-static void die(const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    fprintf(stderr, "driver3: ");
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
-    va_end(ap);
-    exit(2);
-}
-
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        die("cannot open %s", path);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    if (!buf || fread(buf, 1, (size_t)n, f) != (size_t)n)
-        die("cannot read %s", path);
-    buf[n] = 0;
-    fclose(f);
-    return buf;
-}
-
-/* The value of attribute `name` in the tag that starts at `tag` (up to its '>'). */
-static int attribute(const char *tag, const char *name, char *out, size_t n)
-{
-    const char *end = strchr(tag, '>');
-    char key[64];
-    snprintf(key, sizeof key, " %s=\"", name);
-    const char *p = strstr(tag, key);
-    if (!p || (end && p > end))
-        return 0;
-    p += strlen(key);
-    const char *q = strchr(p, '"');
-    size_t len = (size_t)(q - p) < n - 1 ? (size_t)(q - p) : n - 1;
-    memcpy(out, p, len);
-    out[len] = 0;
-    return 1;
-}
 
 /* FMI 3.0: <fmiModelDescription instantiationToken=...>, one element per variable named by its type. */
 static void read_description(const char *xml, char *ident, char *token)
